@@ -1,0 +1,1 @@
+# axybd — built once daemon sources exist.

@@ -1,0 +1,23 @@
+# The math. C11 public headers, C++17 + Eigen inside; no files, sockets, time or LCM.
+add_library(axyb STATIC
+  src/status.cpp
+  src/transform.cpp
+  src/fk.cpp
+  src/check.cpp
+  src/solve.cpp
+  src/zhuang.cpp
+  src/shah.cpp
+  src/li.cpp
+  src/refine.cpp)
+target_include_directories(axyb PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(axyb PRIVATE Eigen3::Eigen)
+# No exceptions may cross the C boundary: every entry point catches; -fno-exceptions is not used
+# because Eigen's allocation can throw std::bad_alloc, which the entry points turn into ENOMEM.
+set_target_properties(axyb PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# C callers link libstdc++ through this target.
+target_link_libraries(axyb INTERFACE stdc++ m)
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/formats/CMakeLists.txt)
+  add_subdirectory(formats)
+endif()

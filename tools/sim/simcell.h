@@ -1,0 +1,50 @@
+/* axyb simulated cell — the one ground truth behind every simulator (axyb-sim-cell over LCM,
+ * axyb-sim-ndi on a pty, axyb-sim-can on CAN frames), so they can stand in for one real cell.
+ *
+ * A cell is a robot model, BASE (base_in_world) and TOOL (tool_in_flange). The robot moves
+ * through a plan of stations: it dwells at each for dwell_s, then moves for move_s to the next.
+ * The plan depends only on the seed, so two simulators with the same --truth/--seed describe the
+ * same motion at the same time; each keeps its own noise stream. */
+#ifndef AXYB_SIMCELL_H
+#define AXYB_SIMCELL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "axyb/axyb.h"
+#include "sample.h" /* drivers/sample.h: tracker_sample, joint_sample */
+
+typedef struct simcell_config {
+    axyb_robot_model model;        /* default: puma560 */
+    axyb_transform base_in_world;  /* default: BASE of eq. (41a), orthonormalised */
+    axyb_transform tool_in_flange; /* default: TOOL of eq. (41b), orthonormalised */
+    uint64_t seed;
+    int stations;                  /* default 12 */
+    double dwell_s;                /* default 2.0 */
+    double move_s;                 /* default 1.5 */
+    double noise_rot_deg;          /* tracker: U[-a, a] on each Z-Y-Z Euler angle, default 0.01 */
+    double noise_pos;              /* tracker: U[-a, a] on each coordinate, default 0.1 (mm) */
+    double joint_noise_deg;        /* joint readings: U[-a, a], default 0.0 */
+    double dropout_prob;           /* per tracker sample: target not visible, default 0.01 */
+    int moving_station;            /* index of a station during which the robot creeps (-1 none) */
+} simcell_config;
+
+typedef struct simcell simcell;
+
+void simcell_config_default(simcell_config *cfg);
+/* Reads base_in_world.matrix and tool_in_flange.matrix from a calibration.json-shaped file. */
+int simcell_load_truth(const char *path, simcell_config *cfg, char *err, size_t err_len);
+
+int simcell_create(const simcell_config *cfg, simcell **out, char *err, size_t err_len);
+void simcell_destroy(simcell *c);
+
+/* Seconds from start to the end of the last station's dwell. */
+double simcell_duration(const simcell *c);
+/* Noise-free joint angles at time t (s since start), and with the configured joint noise. */
+void simcell_joints_true(const simcell *c, double t, double *q, int *n);
+void simcell_joints(simcell *c, double t, int64_t utime, joint_sample *out);
+/* Tracker pose A(t) = BASE * FK(q(t)) * TOOL with the configured noise and dropouts.
+ * Returns out->visible. */
+int simcell_tracker(simcell *c, double t, int64_t utime, tracker_sample *out);
+
+#endif
