@@ -19,14 +19,17 @@ typedef struct simcell_config {
     axyb_transform base_in_world;  /* default: BASE of eq. (41a), orthonormalised */
     axyb_transform tool_in_flange; /* default: TOOL of eq. (41b), orthonormalised */
     uint64_t seed;
-    int stations;                  /* default 12 */
-    double dwell_s;                /* default 2.0 */
-    double move_s;                 /* default 1.5 */
-    double noise_rot_deg;          /* tracker: U[-a, a] on each Z-Y-Z Euler angle, default 0.01 */
-    double noise_pos;              /* tracker: U[-a, a] on each coordinate, default 0.1 (mm) */
-    double joint_noise_deg;        /* joint readings: U[-a, a], default 0.0 */
-    double dropout_prob;           /* per tracker sample: target not visible, default 0.01 */
-    int moving_station;            /* index of a station during which the robot creeps (-1 none) */
+    int stations;           /* default 12 */
+    double dwell_s;         /* default 2.0 */
+    double move_s;          /* default 1.5 */
+    double noise_rot_deg;   /* tracker: U[-a, a] on each Z-Y-Z Euler angle, default 0.01 */
+    double noise_pos;       /* tracker: U[-a, a] on each coordinate, default 0.1 (mm) */
+    double joint_noise_deg; /* joint readings: U[-a, a], default 0.0 */
+    double dropout_prob;    /* per tracker sample: target not visible, default 0.01 */
+    int moving_station;     /* index of a station during which the robot creeps (-1 none) */
+    /* Extensions (after the original fields; simcell_config_default sets them). */
+    double creep_deg_s; /* creep rate of every joint at moving_station, default 1.0 */
+    int hidden_station; /* index of a station during which the target is hidden (-1) */
 } simcell_config;
 
 typedef struct simcell simcell;
@@ -46,5 +49,12 @@ void simcell_joints(simcell *c, double t, int64_t utime, joint_sample *out);
 /* Tracker pose A(t) = BASE * FK(q(t)) * TOOL with the configured noise and dropouts.
  * Returns out->visible. */
 int simcell_tracker(simcell *c, double t, int64_t utime, tracker_sample *out);
+
+/* Extensions. The station the robot dwells at at time t, or -1 while it moves between two. */
+int simcell_station_at(const simcell *c, double t);
+/* Noise-free joint angles of station k (0 <= k < stations), model->joints values. */
+void simcell_station_joints(const simcell *c, int k, double *q);
+/* Noise-free A(t) = BASE * FK(q(t)) * TOOL. Returns 0, or -1 if the model cannot be evaluated. */
+int simcell_pose_true(const simcell *c, double t, axyb_transform *A);
 
 #endif

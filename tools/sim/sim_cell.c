@@ -1,0 +1,386 @@
+/* axyb-sim-cell: the simulated cell on LCM. Publishes the robot's joint states and the tracker's
+ * poses of one simulated cell (simcell.h), paced by the real clock, so axybd can calibrate it
+ * exactly as it would a real cell. */
+#include <errno.h>
+#include <getopt.h>
+#include <inttypes.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/signalfd.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <lcm/lcm.h>
+
+#include "axyb_joint_state_t.h"
+#include "axyb_tracker_pose_t.h"
+#include "simcell.h"
+
+typedef struct options {
+    simcell_config cell;
+    const char *truth;
+    double joints_hz;
+    double tracker_hz;
+    double speed;
+    const char *lcm_url;
+    const char *joints_channel;
+    const char *tracker_channel;
+    int once;
+    int quiet;
+} options;
+
+static void print_transform(FILE *f, const char *name, const axyb_transform *t)
+{
+    fprintf(f, "  %s =\n", name);
+    for (int r = 0; r < 3; r++)
+        fprintf(f, "    [% .8f % .8f % .8f  % 11.4f]\n", t->R[3 * r], t->R[3 * r + 1],
+                t->R[3 * r + 2], t->t[r]);
+}
+
+static void usage(FILE *f)
+{
+    simcell_config d;
+    simcell_config_default(&d);
+    fprintf(f,
+            "Usage: axyb-sim-cell [OPTION...]\n"
+            "Publishes a simulated robot cell on LCM: joint states of a PUMA 560 moving through\n"
+            "a plan of stations, and the tracker's poses of its tool, A = BASE * FK(q) * TOOL.\n"
+            "Messages are paced by the real clock and stamped with CLOCK_REALTIME (utime, us).\n"
+            "\n"
+            "  --truth FILE        BASE and TOOL from a calibration.json-shaped file\n"
+            "                      (base_in_world.matrix, tool_in_flange.matrix, 4x4 row-major)\n"
+            "  --seed N            plan and noise seed (default %" PRIu64 ")\n"
+            "  --stations K        stations in the plan (default %d)\n"
+            "  --dwell S           seconds the robot stands still at a station (default %g)\n"
+            "  --move S            seconds of motion between stations (default %g)\n"
+            "  --speed F           simulated time runs F times faster than real time (default 1);\n"
+            "                      message rates stay as given\n"
+            "  --joints-hz HZ      joint state rate (default 250)\n"
+            "  --tracker-hz HZ     tracker pose rate (default 200)\n"
+            "  --noise-rot DEG     tracker: U[-a,a] on each Z-Y-Z Euler angle (default %g)\n"
+            "  --noise-pos MM      tracker: U[-a,a] on each coordinate (default %g)\n"
+            "  --joint-noise DEG   joint readings: U[-a,a] (default %g)\n"
+            "  --dropout P         probability a tracker sample is not visible (default %g)\n"
+            "  --moving-station K  the robot creeps during station K (0-based; default none)\n"
+            "  --creep DEG_S       creep rate of every joint at that station (default %g)\n"
+            "  --hidden-station K  the target is hidden during station K (default none)\n"
+            "  --lcm-url URL       LCM URL (default: LCM_DEFAULT_URL, else LCM's default)\n"
+            "  --joints-channel C  (default AXYB_JOINTS)\n"
+            "  --tracker-channel C (default AXYB_TRACKER)\n"
+            "  --once              exit after one pass through the plan (default: repeat it)\n"
+            "  --quiet             no progress lines on stderr\n"
+            "  --help              this text\n"
+            "\n"
+            "Default truth: BASE and TOOL of eq. (41a), (41b) of Zhuang, Roth & Sudhakar (1994),\n"
+            "orthonormalised (nearest rotation); lengths in mm:\n",
+            d.seed, d.stations, d.dwell_s, d.move_s, d.noise_rot_deg, d.noise_pos,
+            d.joint_noise_deg, d.dropout_prob, d.creep_deg_s);
+    print_transform(f, "BASE = base_in_world = T_world_base", &d.base_in_world);
+    print_transform(f, "TOOL = tool_in_flange = T_flange_tool", &d.tool_in_flange);
+    fprintf(f, "Exit status: 0 after the plan (--once) or on SIGINT/SIGTERM, 1 on error, 2 on "
+               "bad usage.\n");
+}
+
+static int parse_double(const char *opt, const char *s, double lo, double hi, double *out)
+{
+    char *end;
+    errno = 0;
+    double v = strtod(s, &end);
+    if (errno || end == s || *end || !(v >= lo && v <= hi)) {
+        fprintf(stderr, "axyb-sim-cell: --%s: '%s' is not a number in [%g, %g]\n", opt, s, lo, hi);
+        return -1;
+    }
+    *out = v;
+    return 0;
+}
+
+static int parse_int(const char *opt, const char *s, long lo, long hi, long *out)
+{
+    char *end;
+    errno = 0;
+    long v = strtol(s, &end, 10);
+    if (errno || end == s || *end || v < lo || v > hi) {
+        fprintf(stderr, "axyb-sim-cell: --%s: '%s' is not an integer in [%ld, %ld]\n", opt, s, lo,
+                hi);
+        return -1;
+    }
+    *out = v;
+    return 0;
+}
+
+static int options_parse(int argc, char **argv, options *o)
+{
+    static const struct option longs[] = {{"truth", required_argument, 0, 't'},
+                                          {"seed", required_argument, 0, 's'},
+                                          {"stations", required_argument, 0, 'k'},
+                                          {"dwell", required_argument, 0, 'd'},
+                                          {"move", required_argument, 0, 'm'},
+                                          {"speed", required_argument, 0, 'x'},
+                                          {"joints-hz", required_argument, 0, 'J'},
+                                          {"tracker-hz", required_argument, 0, 'T'},
+                                          {"noise-rot", required_argument, 0, 'r'},
+                                          {"noise-pos", required_argument, 0, 'p'},
+                                          {"joint-noise", required_argument, 0, 'q'},
+                                          {"dropout", required_argument, 0, 'o'},
+                                          {"moving-station", required_argument, 0, 'M'},
+                                          {"creep", required_argument, 0, 'c'},
+                                          {"hidden-station", required_argument, 0, 'H'},
+                                          {"lcm-url", required_argument, 0, 'u'},
+                                          {"joints-channel", required_argument, 0, 'j'},
+                                          {"tracker-channel", required_argument, 0, 'a'},
+                                          {"once", no_argument, 0, '1'},
+                                          {"quiet", no_argument, 0, 'Q'},
+                                          {"help", no_argument, 0, 'h'},
+                                          {0, 0, 0, 0}};
+    memset(o, 0, sizeof *o);
+    simcell_config_default(&o->cell);
+    o->joints_hz = 250;
+    o->tracker_hz = 200;
+    o->speed = 1;
+    o->joints_channel = "AXYB_JOINTS";
+    o->tracker_channel = "AXYB_TRACKER";
+    int c, idx;
+    long l;
+    while ((c = getopt_long(argc, argv, "h", longs, &idx)) != -1) {
+        const char *name = c == '?' || c == 'h' ? "" : longs[idx].name;
+        int bad = 0;
+        switch (c) {
+        case 't':
+            o->truth = optarg;
+            break;
+        case 's': {
+            char *end;
+            errno = 0;
+            unsigned long long v = strtoull(optarg, &end, 10);
+            bad = errno || end == optarg || *end || optarg[0] == '-';
+            if (bad)
+                fprintf(stderr, "axyb-sim-cell: --seed: '%s' is not an unsigned integer\n", optarg);
+            o->cell.seed = v;
+            break;
+        }
+        case 'k':
+            bad = parse_int(name, optarg, 1, 10000, &l);
+            o->cell.stations = (int)l;
+            break;
+        case 'd':
+            bad = parse_double(name, optarg, 1e-3, 1e6, &o->cell.dwell_s);
+            break;
+        case 'm':
+            bad = parse_double(name, optarg, 1e-3, 1e6, &o->cell.move_s);
+            break;
+        case 'x':
+            bad = parse_double(name, optarg, 1e-3, 1e3, &o->speed);
+            break;
+        case 'J':
+            bad = parse_double(name, optarg, 0.1, 1e5, &o->joints_hz);
+            break;
+        case 'T':
+            bad = parse_double(name, optarg, 0.1, 1e5, &o->tracker_hz);
+            break;
+        case 'r':
+            bad = parse_double(name, optarg, 0, 90, &o->cell.noise_rot_deg);
+            break;
+        case 'p':
+            bad = parse_double(name, optarg, 0, 1e6, &o->cell.noise_pos);
+            break;
+        case 'q':
+            bad = parse_double(name, optarg, 0, 90, &o->cell.joint_noise_deg);
+            break;
+        case 'o':
+            bad = parse_double(name, optarg, 0, 1, &o->cell.dropout_prob);
+            break;
+        case 'M':
+            bad = parse_int(name, optarg, -1, 9999, &l);
+            o->cell.moving_station = (int)l;
+            break;
+        case 'c':
+            bad = parse_double(name, optarg, -1e3, 1e3, &o->cell.creep_deg_s);
+            break;
+        case 'H':
+            bad = parse_int(name, optarg, -1, 9999, &l);
+            o->cell.hidden_station = (int)l;
+            break;
+        case 'u':
+            o->lcm_url = optarg;
+            break;
+        case 'j':
+            o->joints_channel = optarg;
+            break;
+        case 'a':
+            o->tracker_channel = optarg;
+            break;
+        case '1':
+            o->once = 1;
+            break;
+        case 'Q':
+            o->quiet = 1;
+            break;
+        case 'h':
+            usage(stdout);
+            exit(0);
+        default:
+            bad = 1;
+            break;
+        }
+        if (bad) {
+            fprintf(stderr, "Try 'axyb-sim-cell --help'.\n");
+            return -1;
+        }
+    }
+    if (optind < argc) {
+        fprintf(stderr, "axyb-sim-cell: unexpected argument '%s'\nTry 'axyb-sim-cell --help'.\n",
+                argv[optind]);
+        return -1;
+    }
+    return 0;
+}
+
+static int64_t clock_ns(clockid_t id)
+{
+    struct timespec ts;
+    clock_gettime(id, &ts);
+    return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+}
+
+static void publish_joints(lcm_t *lcm, const char *channel, const joint_sample *s)
+{
+    axyb_joint_state_t m = {0};
+    m.utime = s->utime;
+    m.robot_id = (char *)s->robot_id;
+    m.num_joints = (int16_t)s->num_joints;
+    m.position = (double *)s->position;
+    m.num_velocities = s->has_velocity ? (int16_t)s->num_joints : 0;
+    m.velocity = (double *)s->velocity;
+    axyb_joint_state_t_publish(lcm, channel, &m);
+}
+
+static void publish_tracker(lcm_t *lcm, const char *channel, const tracker_sample *s)
+{
+    axyb_tracker_pose_t m = {0};
+    m.utime = s->utime;
+    m.tracker_id = (char *)s->tracker_id;
+    m.target_id = (char *)s->target_id;
+    m.frame = s->frame;
+    memcpy(m.position, s->position, sizeof m.position);
+    memcpy(m.orientation, s->orientation, sizeof m.orientation);
+    m.error_rms = s->error_rms;
+    m.visible = s->visible ? 1 : 0;
+    axyb_tracker_pose_t_publish(lcm, channel, &m);
+}
+
+/* Publishes the plan (repeatedly unless --once) until it ends or a signal arrives. Two periodic
+ * streams share one thread: sleep to the earlier absolute deadline, publish, advance it. */
+static int run(const options *o, simcell *cell, lcm_t *lcm, int sigfd)
+{
+    const int64_t jp = (int64_t)(1e9 / o->joints_hz), tp = (int64_t)(1e9 / o->tracker_hz);
+    const double duration = simcell_duration(cell);
+    int64_t start = clock_ns(CLOCK_MONOTONIC);
+    int64_t next_j = start, next_t = start;
+    int last_station = -2, pass = 0;
+    joint_sample js;
+    tracker_sample ts;
+    for (;;) {
+        int64_t deadline = next_j < next_t ? next_j : next_t;
+        struct timespec d = {deadline / 1000000000, deadline % 1000000000};
+        int rc;
+        while ((rc = clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &d, NULL)) == EINTR)
+            ;
+        struct signalfd_siginfo si;
+        if (read(sigfd, &si, sizeof si) == (ssize_t)sizeof si) {
+            if (!o->quiet)
+                fprintf(stderr, "axyb-sim-cell: %s, stopping\n", strsignal((int)si.ssi_signo));
+            return 0;
+        }
+        int64_t now = clock_ns(CLOCK_MONOTONIC);
+        double t = o->speed * (double)(now - start) * 1e-9;
+        if (t > duration) {
+            if (o->once) {
+                if (!o->quiet)
+                    fprintf(stderr, "axyb-sim-cell: plan done (%d stations, %.1f s simulated)\n",
+                            o->cell.stations, duration);
+                return 0;
+            }
+            /* Repeat the same plan from its start. */
+            start += (int64_t)(duration / o->speed * 1e9);
+            t -= duration;
+            pass++;
+        }
+        int64_t utime = clock_ns(CLOCK_REALTIME) / 1000;
+        if (!o->quiet) {
+            int k = simcell_station_at(cell, t);
+            if (k != last_station && k >= 0)
+                fprintf(stderr, "axyb-sim-cell: pass %d station %d/%d%s%s\n", pass + 1, k + 1,
+                        o->cell.stations, k == o->cell.moving_station ? " (robot creeps)" : "",
+                        k == o->cell.hidden_station ? " (target hidden)" : "");
+            last_station = k;
+        }
+        if (now >= next_j) {
+            simcell_joints(cell, t, utime, &js);
+            publish_joints(lcm, o->joints_channel, &js);
+            /* Skip missed periods rather than bursting to catch up. */
+            do
+                next_j += jp;
+            while (next_j <= now);
+        }
+        if (now >= next_t) {
+            simcell_tracker(cell, t, utime, &ts);
+            publish_tracker(lcm, o->tracker_channel, &ts);
+            do
+                next_t += tp;
+            while (next_t <= now);
+        }
+    }
+}
+
+int main(int argc, char **argv)
+{
+    options o;
+    if (options_parse(argc, argv, &o) != 0)
+        return 2;
+    char err[512];
+    if (o.truth && simcell_load_truth(o.truth, &o.cell, err, sizeof err) != 0) {
+        fprintf(stderr, "axyb-sim-cell: truth: %s\n", err);
+        return 1;
+    }
+    simcell *cell;
+    if (simcell_create(&o.cell, &cell, err, sizeof err) != 0) {
+        fprintf(stderr, "axyb-sim-cell: %s\n", err);
+        return 1;
+    }
+    sigset_t mask;
+    sigemptyset(&mask);
+    sigaddset(&mask, SIGINT);
+    sigaddset(&mask, SIGTERM);
+    sigprocmask(SIG_BLOCK, &mask, NULL);
+    int sigfd = signalfd(-1, &mask, SFD_NONBLOCK | SFD_CLOEXEC);
+    if (sigfd < 0) {
+        fprintf(stderr, "axyb-sim-cell: signalfd: %s\n", strerror(errno));
+        simcell_destroy(cell);
+        return 1;
+    }
+    /* NULL: LCM's default URL, which honours LCM_DEFAULT_URL. */
+    lcm_t *lcm = lcm_create(o.lcm_url);
+    if (!lcm) {
+        fprintf(stderr, "axyb-sim-cell: cannot open LCM %s\n",
+                o.lcm_url ? o.lcm_url
+                          : (getenv("LCM_DEFAULT_URL") ? getenv("LCM_DEFAULT_URL") : "(default)"));
+        close(sigfd);
+        simcell_destroy(cell);
+        return 1;
+    }
+    if (!o.quiet)
+        fprintf(stderr,
+                "axyb-sim-cell: seed %" PRIu64 ", %d stations, dwell %g s, move %g s, speed %g, "
+                "joints %g Hz on %s, tracker %g Hz on %s, plan %.1f s\n",
+                o.cell.seed, o.cell.stations, o.cell.dwell_s, o.cell.move_s, o.speed, o.joints_hz,
+                o.joints_channel, o.tracker_hz, o.tracker_channel,
+                simcell_duration(cell) / o.speed);
+    int rc = run(&o, cell, lcm, sigfd);
+    lcm_destroy(lcm);
+    close(sigfd);
+    simcell_destroy(cell);
+    return rc;
+}
