@@ -22,8 +22,10 @@ add_custom_command(
 add_library(axyb_lcmtypes STATIC ${c_sources})
 target_include_directories(axyb_lcmtypes PUBLIC ${gen}/c)
 target_link_libraries(axyb_lcmtypes PUBLIC PkgConfig::LCM)
-# Generated code: not ours to fix, but still compiled with the tree's warnings as errors.
+# Generated code: not ours to fix, but still compiled with the tree's warnings as errors, except
+# the one lcm-gen 1.3.1 always trips (decode_array_cleanup ignores its pointer for fixed types).
 set_target_properties(axyb_lcmtypes PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_compile_options(axyb_lcmtypes PRIVATE -Wno-unused-parameter)
 
 add_custom_command(
   OUTPUT ${py_sources}
