@@ -1,0 +1,47 @@
+# System tests (label "system"): the real axybd and the real axyb-sim-cell as separate processes
+# over real LCM (udpm on loopback, ttl=0, one port per test), and the generated Java and Python
+# bindings decoding what axybd really published.
+if(NOT TARGET axybd)
+  message(STATUS "tests/system: no axybd target yet, system tests skipped")
+  return()
+endif()
+
+set(scenarios clean dropouts moving truth record)
+set(i 0)
+foreach(s IN LISTS scenarios)
+  axyb_add_test(NAME system_${s} SOURCES test_converge.c syshelp.c
+                LIBS axyb_simcell axyb_formats axyb_lcmtypes LABELS system TIMEOUT 90)
+  target_compile_definitions(system_${s} PRIVATE SYS_SCENARIO=${i})
+  add_dependencies(system_${s} axybd axyb-sim-cell)
+  math(EXPR i "${i} + 1")
+endforeach()
+
+# system_record also records the session with lcm-logger; the decode tests read that log.
+set(session ${CMAKE_CURRENT_BINARY_DIR}/daemon-session.lcm)
+set_tests_properties(system_record PROPERTIES FIXTURES_SETUP daemon_session)
+
+if(Python3_Interpreter_FOUND)
+  add_test(NAME lcm_decode_python
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/lcm_decode.py ${session})
+  set_tests_properties(lcm_decode_python PROPERTIES
+    LABELS system FIXTURES_REQUIRED daemon_session TIMEOUT 60
+    ENVIRONMENT "PYTHONPATH=${AXYB_LCM_PYTHONPATH}")
+endif()
+
+if(DEFINED AXYB_LCM_JAR)
+  # Compiled against the generated jar; run with the CLASSPATH axyb-spy hands lcm-spy.
+  set(classes ${CMAKE_CURRENT_BINARY_DIR}/java)
+  add_custom_command(
+    OUTPUT ${classes}/AxybDecode.class
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${classes}
+    COMMAND ${Java_JAVAC_EXECUTABLE} -nowarn -cp /usr/share/java/lcm.jar:${AXYB_LCM_JAR}
+            -d ${classes} ${CMAKE_CURRENT_SOURCE_DIR}/AxybDecode.java
+    DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/AxybDecode.java axyb_lcmtypes_java ${AXYB_LCM_JAR}
+    COMMENT "javac AxybDecode")
+  add_custom_target(axyb_decode_java ALL DEPENDS ${classes}/AxybDecode.class)
+  add_test(NAME lcm_decode_java
+           COMMAND sh -c "cp=$(\"$0\" --jar \"$1\" --print-classpath) && exec java -cp \"$cp:$2\" AxybDecode \"$3\""
+                   ${PROJECT_SOURCE_DIR}/tools/axyb-spy ${AXYB_LCM_JAR} ${classes} ${session})
+  set_tests_properties(lcm_decode_java PROPERTIES
+    LABELS system FIXTURES_REQUIRED daemon_session TIMEOUT 60)
+endif()
