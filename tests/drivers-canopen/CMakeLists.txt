@@ -1,0 +1,8 @@
+# CANopen driver tests (label drivers). No AF_CAN in this kernel: frames travel through AF_UNIX
+# datagram sockets and candump logs; the real-socket test skips itself when the family is missing.
+axyb_add_test(NAME test_canopen_decode SOURCES test_canopen_decode.c
+              LIBS axyb_driver_canopen LABELS drivers TIMEOUT 30)
+axyb_add_test(NAME test_canopen_assembler SOURCES test_canopen_assembler.c
+              LIBS axyb_driver_canopen LABELS drivers TIMEOUT 30)
+axyb_add_test(NAME test_candump SOURCES test_candump.c
+              LIBS axyb_driver_canopen LABELS drivers TIMEOUT 30)
