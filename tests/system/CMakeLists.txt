@@ -45,3 +45,16 @@ if(DEFINED AXYB_LCM_JAR)
   set_tests_properties(lcm_decode_java PROPERTIES
     LABELS system FIXTURES_REQUIRED daemon_session TIMEOUT 60)
 endif()
+
+# Replay tests (label "replay"): recorded sessions from tests/data/ replayed into axybd through
+# LCM's file://LOG?speed=0 provider by tools/axyb-replay, compared with their goldens.
+set(data ${PROJECT_SOURCE_DIR}/tests/data)
+foreach(s clean dropouts moving)
+  if(EXISTS ${data}/${s}.lcm AND EXISTS ${data}/${s}.golden.json)
+    add_test(NAME replay_${s}
+             COMMAND ${PROJECT_SOURCE_DIR}/tools/axyb-replay ${data}/${s}.lcm
+                     --golden ${data}/${s}.golden.json --config ${data}/replay.conf
+                     --daemon $<TARGET_FILE:axybd> --timeout 60)
+    set_tests_properties(replay_${s} PROPERTIES LABELS "replay" TIMEOUT 90)
+  endif()
+endforeach()
