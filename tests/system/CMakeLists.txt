@@ -1,6 +1,11 @@
 # System tests (label "system"): the real axybd and the real axyb-sim-cell as separate processes
 # over real LCM (udpm on loopback, ttl=0, one port per test), and the generated Java and Python
 # bindings decoding what axybd really published.
+
+# The simulated cell on its own (no daemon): plan, motion, noise, dropouts, truth files.
+axyb_add_test(NAME simcell SOURCES test_simcell.c LIBS axyb_simcell axyb_formats LABELS sim
+              TIMEOUT 60)
+
 if(NOT TARGET axybd)
   message(STATUS "tests/system: no axybd target yet, system tests skipped")
   return()
