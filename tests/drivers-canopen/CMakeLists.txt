@@ -6,3 +6,8 @@ axyb_add_test(NAME test_canopen_assembler SOURCES test_canopen_assembler.c
               LIBS axyb_driver_canopen LABELS drivers TIMEOUT 30)
 axyb_add_test(NAME test_candump SOURCES test_candump.c
               LIBS axyb_driver_canopen LABELS drivers TIMEOUT 30)
+axyb_add_test(NAME test_canopen_driver SOURCES test_canopen_driver.c
+              LIBS axyb_drivers axyb_driver_canopen LABELS drivers TIMEOUT 60)
+axyb_add_test(NAME test_canopen_socket SOURCES test_canopen_socket.c
+              LIBS axyb_drivers axyb_driver_canopen LABELS drivers TIMEOUT 30)
+set_tests_properties(test_canopen_socket PROPERTIES SKIP_RETURN_CODE 77)

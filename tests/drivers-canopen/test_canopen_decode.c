@@ -29,7 +29,7 @@ static void map_default(canopen_map *m, int n, double scale)
 {
     memset(m, 0, sizeof *m);
     m->num_joints = n;
-    for (int j = 0; j < n; j++) {
+    for (int j = 0; j < n && j < SAMPLE_MAX_JOINTS; j++) {
         m->joint[j] = (canopen_joint_map){
             .node = j + 1, .pdo = 1, .byte = 0, .scale = scale, .sign = 1, .offset_rad = 0};
     }
