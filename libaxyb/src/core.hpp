@@ -1,0 +1,80 @@
+// libaxyb internals of the linear solvers and conversions (transform.cpp, check.cpp, solve.cpp,
+// zhuang.cpp, shah.cpp, li.cpp). Not installed, not C.
+#pragma once
+
+#include <cstddef>
+#include <cstdio>
+
+#include "internal.hpp"
+
+namespace axyb
+{
+
+// A rigid transform p_a = R p_b + t with Eigen types (the C struct stores R row-major).
+struct Pose {
+    Mat3 R = Mat3::Identity();
+    Vec3 t = Vec3::Zero();
+    Pose operator*(const Pose &o) const { return Pose{R * o.R, R * o.t + t}; }
+    Pose inverse() const { return Pose{R.transpose(), -(R.transpose() * t)}; }
+};
+
+inline Pose pose_from(const axyb_transform &c)
+{
+    return Pose{Mat3RowCMap(c.R), Vec3(c.t[0], c.t[1], c.t[2])};
+}
+
+inline void pose_to(const Pose &p, axyb_transform *c)
+{
+    Mat3RowMap(c->R) = p.R;
+    for (int i = 0; i < 3; ++i)
+        c->t[i] = p.t[i];
+}
+
+// transform.cpp
+// Shepperd's method; the representative with w >= 0, normalised.
+Eigen::Quaterniond quat_from_rotation(const Mat3 &R);
+// Rotation of a (not necessarily unit, nonzero) quaternion.
+Mat3 rotation_from_quat(const Eigen::Quaterniond &q);
+Vec3 rotation_log(const Mat3 &R);
+Mat3 rotation_exp(const Vec3 &w);
+double rotation_angle(const Mat3 &R); // in [0, pi]
+// Nearest rotation (SVD polar factor, det +1) of any 3x3 matrix.
+Mat3 rotation_nearest(const Mat3 &M);
+// AXYB_OK, or AXYB_EINPUT with `what` saying which test failed with the measured value.
+axyb_status check_rotation(const Mat3 &R, double tol, char *what, std::size_t n);
+
+// solve.cpp: translations from (32) given R_Y: least squares of [R_Ai, -I] [p_X; p_Y] = R_Y p_Bi
+// - p_Ai through the 6x6 normal equations (F^T F = [[mI, -S^T], [-S, mI]], S = sum R_Ai, see
+// solve.cpp), with one step of iterative refinement.
+void solve_positions(const axyb_pair *pairs, std::size_t m, const Mat3 &RX, const Mat3 &RY,
+                     Vec3 *pX, Vec3 *pY);
+
+// One linear method: X, Y and the method's rotation-system singular values. The caller
+// (solve_linear) computes residuals. Return AXYB_OK or an error with err filled.
+struct LinearOut {
+    Pose X, Y;
+    double rot_sv_min = 0.0, rot_sv_max = 0.0;
+    double min_abs_a0 = 0.0, abs_y0 = 0.0; // zhuang only
+    unsigned warnings = 0;
+};
+axyb_status solve_zhuang(const axyb_pair *pairs, std::size_t m, LinearOut *out, axyb_error *err);
+axyb_status solve_shah(const axyb_pair *pairs, std::size_t m, LinearOut *out, axyb_error *err);
+axyb_status solve_li(const axyb_pair *pairs, std::size_t m, LinearOut *out, axyb_error *err);
+// shah.cpp: the rotations alone (sign-free; zhuang.cpp uses it as a first estimate to settle
+// quaternion signs). sv2: second smallest singular value of the Kronecker system (its smallest is
+// ~0 for consistent data), svmax: largest. AXYB_OK or AXYB_EDEGENERATE.
+axyb_status shah_rotations(const axyb_pair *pairs, std::size_t m, Mat3 *RX, Mat3 *RY, double *sv2,
+                           double *svmax);
+
+// check.cpp: the uniqueness checks without argument validation (pairs already validated).
+axyb_status check_pairs(const axyb_pair *pairs, std::size_t m, axyb_diagnostics *diag,
+                        axyb_error *err);
+
+// Relative thresholds below which a system's smallest/largest singular value ratio counts as
+// rank deficient (degenerate) or as badly conditioned (a warning). Singular values computed
+// through normal equations are accurate to about sqrt(eps) = 1.5e-8 relative, so "zero" has to be
+// read above that.
+constexpr double kRankRatio = 1e-6;
+constexpr double kWarnRatio = 1e-3;
+
+} // namespace axyb

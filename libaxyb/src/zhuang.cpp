@@ -1,0 +1,293 @@
+// Zhuang, Roth, Sudhakar 1994 (shared/paper), Section III, with the corrections of DESIGN.md.
+//
+// Rotation: per pair, a_i = quat(R_Ai), b_i = quat(R_Bi) (scalar first, vector parts a, b),
+//   G_i = [ a0 I + Omega(a) + a a^T / a0 ,  -b0 I + Omega(b) - a b^T / a0 ]     (14)
+//   c_i = b - (b0 / a0) a                                                      (13)
+//   G_i w = c_i,  w = [x / y0; y / y0]                                         (15), (12)
+// stacked into G w = C (22)-(23) and solved in least squares. The 3m x 6 G is not formed: its
+// 6x6 normal equations G^T G w = G^T C are accumulated in O(m) and solved through their
+// eigendecomposition (the square roots of the eigenvalues are G's singular values, reported in
+// the diagnostics). Normal equations square the condition number, so one step of iterative
+// refinement against the stacked residual C - G w (a second O(m) pass) follows; noise-free data
+// are then recovered to ~1e-13 relative. A 3m x 6 SVD would cost ~50x more at m = 1000 for no
+// gain in the well-posed case, and the ill-posed case is reported, not solved.
+// Then (24a-c): y0 = (1 + w4^2 + w5^2 + w6^2)^(-1/2) (the overall sign of (x, y) is free; y0 > 0
+// is taken), y = y0 w[4..6], x = y0 w[1..3]; (24d) |x0| = (1 - |x|^2)^(1/2) with its sign from
+// (17), x0 = (a.x + b0 y0 - b.y) / a0, summed over the pairs with weights a0^2 so no single pair
+// with a small a0 decides it. Positions from (32) (solve.cpp).
+//
+// Quaternion signs (not settled by the paper). q and -q are one rotation, but (10)
+// a_i o x = y o b_i holds for one fixed (x, y) only if each a_i carries the sign of y o b_i o x*.
+// The map q -> y o q o x* is an orthogonal map of R^4, so consistently signed pairs satisfy
+// a_j . a_i = b_j . b_i for all i, j. We fix every b_i (w >= 0) and choose a_i's sign:
+//  1. against pair 0: sign(a_0 . a_i) = sign(b_0 . b_i) when |b_0 . b_i| >= 0.5 (relative angle
+//     <= 120 deg: the decision is far from the noise);
+//  2. if some pairs remain, solve with the pairs decided so far (steps below), or, when they do not
+//     determine X and Y, take Shah's sign-free Kronecker estimate; then for every pair
+//     sign(a_i) = sign(a_i . (y o b_i o x*)), which is +-1 up to noise for a consistent estimate;
+//  3. solve with all pairs.
+//
+// Singular set (20)-(21): (14) divides by a0, and (12) by y0, so a rotation of A_i or of Y at or
+// near 180 deg ruins the method. A change of the world frame, A'_i = W A_i and Y' = W Y (so
+// A'_i X = Y' B_i still holds, a'_i = w o a_i, y' = w o y), moves them away: when some |a0| or
+// |y0| is below kFrameTol, the 12 lines of the 24-cell (1, i, j, k, (+-1 +-i +-j +-k)/2) are tried
+// as w and the one maximising min(|a0'_i|, |y0'|) is kept; the problem is solved in that frame and
+// Y = W^T Y' restores the original one. AXYB_WARN_FRAME_CHANGE reports it. A G that is singular
+// in a frame where the check found the data well posed means y0 = 0 there (G [x; y] = c y0 = 0):
+// its null vector gives y for the frame choice. If no candidate helps, a clear error says so.
+#include <cmath>
+#include <vector>
+
+#include <Eigen/Eigenvalues>
+
+#include "core.hpp"
+
+namespace axyb
+{
+
+namespace
+{
+
+using Quat = Eigen::Quaterniond;
+using Mat6 = Eigen::Matrix<double, 6, 6>;
+using Vec6 = Eigen::Matrix<double, 6, 1>;
+
+constexpr double kFrameTol = 1e-2; // |a0| or |y0| below this: try a change of frame
+
+Mat3 omega(const Vec3 &v) // (11)
+{
+    Mat3 W;
+    W << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
+    return W;
+}
+
+struct Data {
+    std::vector<Quat> a, b;
+    std::vector<int> idx; // the pairs used by this solve
+};
+
+struct Core {
+    Quat x, y; // y in the changed frame
+    double sv_min = 0.0, sv_max = 0.0, y0 = 0.0, min_a0 = 0.0;
+    bool singular = false;
+    Vec3 null_y = Vec3::Zero(); // y direction from G's null vector when singular
+};
+
+// G_i, c_i of (13)-(14) for a' = w o a_i.
+inline void g_row(const Quat &ap, const Quat &b, Eigen::Matrix<double, 3, 6> *G, Vec3 *c)
+{
+    const double a0 = ap.w(), b0 = b.w();
+    const Vec3 a = ap.vec(), bv = b.vec();
+    G->leftCols<3>() = a0 * Mat3::Identity() + omega(a) + a * a.transpose() / a0;
+    G->rightCols<3>() = -b0 * Mat3::Identity() + omega(bv) - a * bv.transpose() / a0;
+    *c = bv - (b0 / a0) * a;
+}
+
+Core core(const Data &d, const Quat &w)
+{
+    Core out;
+    Mat6 N = Mat6::Zero();
+    Vec6 h = Vec6::Zero();
+    Eigen::Matrix<double, 3, 6> G;
+    Vec3 c;
+    out.min_a0 = INFINITY;
+    for (int i : d.idx) {
+        const Quat ap = w * d.a[i];
+        out.min_a0 = std::min(out.min_a0, std::fabs(ap.w()));
+        g_row(ap, d.b[i], &G, &c);
+        N.noalias() += G.transpose() * G;
+        h.noalias() += G.transpose() * c;
+    }
+    const Eigen::SelfAdjointEigenSolver<Mat6> es(N);
+    const Vec6 ev = es.eigenvalues();
+    out.sv_min = std::sqrt(std::max(0.0, ev[0]));
+    out.sv_max = std::sqrt(std::max(0.0, ev[5]));
+    if (!(ev[0] > kRankRatio * kRankRatio * ev[5]) || !std::isfinite(ev[5])) {
+        out.singular = true;
+        out.null_y = es.eigenvectors().col(0).tail<3>();
+        return out;
+    }
+    const Mat6 Ninv =
+        es.eigenvectors() * ev.cwiseInverse().asDiagonal() * es.eigenvectors().transpose();
+    Vec6 wv = Ninv * h;
+    // One step of iterative refinement on the stacked residual C - G w.
+    Vec6 hr = Vec6::Zero();
+    for (int i : d.idx) {
+        g_row(w * d.a[i], d.b[i], &G, &c);
+        hr.noalias() += G.transpose() * (c - G * wv);
+    }
+    wv += Ninv * hr;
+    // (24a-c)
+    const double y0 = 1.0 / std::sqrt(1.0 + wv.tail<3>().squaredNorm());
+    const Vec3 y = y0 * wv.tail<3>();
+    const Vec3 x = y0 * wv.head<3>();
+    // (24d) with the sign from (17), weighted by a0^2 over the pairs.
+    double s17 = 0.0;
+    for (int i : d.idx) {
+        const Quat ap = w * d.a[i];
+        const Quat &b = d.b[i];
+        s17 += ap.w() * (ap.vec().dot(x) + b.w() * y0 - b.vec().dot(y));
+    }
+    const double x0 = std::copysign(std::sqrt(std::max(0.0, 1.0 - x.squaredNorm())), s17);
+    out.x = Quat(x0, x.x(), x.y(), x.z()).normalized();
+    out.y = Quat(y0, y.x(), y.y(), y.z()).normalized();
+    out.y0 = y0;
+    return out;
+}
+
+// The 12 lines of the 24-cell as candidate frame quaternions w (identity first).
+std::vector<Quat> candidates()
+{
+    std::vector<Quat> c = {Quat(1, 0, 0, 0), Quat(0, 1, 0, 0), Quat(0, 0, 1, 0), Quat(0, 0, 0, 1)};
+    for (int s = 0; s < 8; ++s)
+        c.emplace_back(0.5, (s & 1) ? -0.5 : 0.5, (s & 2) ? -0.5 : 0.5, (s & 4) ? -0.5 : 0.5);
+    return c;
+}
+
+// The candidate maximising min(|scalar(w o a_i)|, |scalar(w o y)|); `current` wins ties.
+Quat best_frame(const Data &d, const Quat &current, const Quat *y, double *score)
+{
+    auto eval = [&](const Quat &w) {
+        double s = INFINITY;
+        for (int i : d.idx)
+            s = std::min(s, std::fabs(w.w() * d.a[i].w() - w.vec().dot(d.a[i].vec())));
+        if (y != nullptr)
+            s = std::min(s, std::fabs(w.w() * y->w() - w.vec().dot(y->vec())));
+        return s;
+    };
+    Quat best = current;
+    double bs = eval(current);
+    for (const Quat &w : candidates()) {
+        const double s = eval(w);
+        if (s > bs) {
+            bs = s;
+            best = w;
+        }
+    }
+    *score = bs;
+    return best;
+}
+
+struct Solved {
+    Quat x, y; // original frame
+    double sv_min, sv_max, min_a0, abs_y0;
+    bool frame_changed;
+};
+
+// Solves the rotation for the pairs d.idx (signs already consistent), changing frames as needed.
+axyb_status solve_rot(const Data &d, Solved *s, axyb_error *err)
+{
+    Quat w(1, 0, 0, 0);
+    double score = INFINITY;
+    for (int i : d.idx)
+        score = std::min(score, std::fabs(d.a[i].w()));
+    if (score < kFrameTol)
+        w = best_frame(d, w, nullptr, &score);
+    if (!(score > 1e-12))
+        return set_error(err, AXYB_EDEGENERATE, -1,
+                         "zhuang: no change of frame moves every A rotation away from 180 deg "
+                         "(a0 = 0, eq. 21); use method shah or li");
+    Core c = core(d, w);
+    if (c.singular || std::fabs(c.y0) < kFrameTol) {
+        // Estimate y in the original frame: from the solution, or from G's null vector when
+        // y0 = 0 made G singular.
+        Quat yhat = c.singular ? Quat(0.0, c.null_y.x(), c.null_y.y(), c.null_y.z())
+                               : Quat(w.conjugate() * c.y);
+        if (yhat.norm() > 0.0) {
+            yhat.normalize();
+            const Quat w2 = best_frame(d, w, &yhat, &score);
+            if (w2.coeffs() != w.coeffs() && score > 1e-12) {
+                w = w2;
+                c = core(d, w);
+            }
+        }
+    }
+    if (c.singular)
+        return set_error(err, AXYB_EDEGENERATE, -1,
+                         "zhuang: G of (22) is rank deficient (singular value ratio %.1e) in every "
+                         "frame tried: the rotations are not determined",
+                         c.sv_max > 0 ? c.sv_min / c.sv_max : 0.0);
+    if (!(c.y0 > 1e-12))
+        return set_error(err, AXYB_EDEGENERATE, -1,
+                         "zhuang: Y is a half-turn (y0 = 0, eq. 21) in every frame tried");
+    s->x = c.x;
+    s->y = w.conjugate() * c.y; // Y = W^T Y'
+    s->sv_min = c.sv_min;
+    s->sv_max = c.sv_max;
+    s->min_a0 = c.min_a0;
+    s->abs_y0 = std::fabs(c.y0);
+    s->frame_changed = w.coeffs() != Quat(1, 0, 0, 0).coeffs();
+    return AXYB_OK;
+}
+
+} // namespace
+
+axyb_status solve_zhuang(const axyb_pair *pairs, std::size_t m, LinearOut *out, axyb_error *err)
+{
+    Data d;
+    d.a.resize(m);
+    d.b.resize(m);
+    for (std::size_t i = 0; i < m; ++i) {
+        d.a[i] = quat_from_rotation(Mat3RowCMap(pairs[i].A.R));
+        d.b[i] = quat_from_rotation(Mat3RowCMap(pairs[i].B.R));
+    }
+    // Signs, step 1: against pair 0.
+    bool all = true;
+    d.idx.reserve(m);
+    for (std::size_t i = 0; i < m; ++i) {
+        const double bb = d.b[0].coeffs().dot(d.b[i].coeffs());
+        if (std::fabs(bb) >= 0.5) {
+            if (d.a[0].coeffs().dot(d.a[i].coeffs()) * bb < 0.0)
+                d.a[i].coeffs() = -d.a[i].coeffs();
+            d.idx.push_back((int)i);
+        } else {
+            all = false;
+        }
+    }
+    // Step 2: a first estimate for the rest.
+    if (!all) {
+        Quat xh, yh;
+        Solved s0;
+        axyb_error e0;
+        if (d.idx.size() >= 3 && solve_rot(d, &s0, &e0) == AXYB_OK &&
+            s0.sv_min > kWarnRatio * s0.sv_max) {
+            xh = s0.x;
+            yh = s0.y;
+        } else {
+            Mat3 RX, RY;
+            double a, b;
+            if (shah_rotations(pairs, m, &RX, &RY, &a, &b) != AXYB_OK)
+                return set_error(err, AXYB_EDEGENERATE, -1,
+                                 "zhuang: no first estimate to settle the quaternion signs");
+            xh = quat_from_rotation(RX);
+            yh = quat_from_rotation(RY);
+        }
+        for (std::size_t i = 0; i < m; ++i) {
+            const Quat p = yh * d.b[i] * xh.conjugate();
+            if (d.a[i].coeffs().dot(p.coeffs()) < 0.0)
+                d.a[i].coeffs() = -d.a[i].coeffs();
+        }
+        d.idx.resize(m);
+        for (std::size_t i = 0; i < m; ++i)
+            d.idx[i] = (int)i;
+    }
+    // Step 3.
+    Solved s;
+    axyb_status st = solve_rot(d, &s, err);
+    if (st != AXYB_OK)
+        return st;
+    const Mat3 RX = rotation_from_quat(s.x), RY = rotation_from_quat(s.y);
+    Vec3 pX, pY;
+    solve_positions(pairs, m, RX, RY, &pX, &pY);
+    out->X = Pose{RX, pX};
+    out->Y = Pose{RY, pY};
+    out->rot_sv_min = s.sv_min;
+    out->rot_sv_max = s.sv_max;
+    out->min_abs_a0 = s.min_a0;
+    out->abs_y0 = s.abs_y0;
+    if (s.frame_changed)
+        out->warnings |= AXYB_WARN_FRAME_CHANGE;
+    return AXYB_OK;
+}
+
+} // namespace axyb
