@@ -1,0 +1,99 @@
+/* axybd — configuration (INI via inih).
+ *
+ * Every problem is reported with its line: unknown sections and keys, bad values, duplicate
+ * keys, syntax errors, over-long lines. Keys of the [tracker] and [joints] sections that the
+ * daemon does not know are kept, with their lines, as the options of the input's driver when its
+ * source is a driver; with `source = lcm` they are errors. */
+#ifndef AXYBD_CONFIG_H
+#define AXYBD_CONFIG_H
+
+#include <stddef.h>
+
+#include "axyb/fk.h"
+#include "driver.h"
+
+#define CONFIG_MAX_ERRORS         32
+#define CONFIG_MAX_DRIVER_OPTIONS 32
+#define CONFIG_STR                256
+
+typedef struct config_error {
+    int line; /* 1-based; 0 = the file as a whole */
+    char message[200];
+} config_error;
+
+typedef struct config_errors {
+    config_error items[CONFIG_MAX_ERRORS];
+    int count;     /* errors kept (at most CONFIG_MAX_ERRORS) */
+    int truncated; /* more errors than kept */
+} config_errors;
+
+typedef struct config_kv {
+    char key[64];
+    char value[CONFIG_STR];
+    int line;
+} config_kv;
+
+typedef struct config_input {
+    char source[32];  /* "lcm" or a driver name (driver_find) */
+    char channel[64]; /* LCM channel when source = lcm */
+    char id[64];      /* tracker: target_id, joints: robot_id; empty = accept any */
+    config_kv options[CONFIG_MAX_DRIVER_OPTIONS]; /* driver keys, in file order */
+    int n_options;
+    int source_line;
+} config_input;
+
+typedef struct config {
+    char lcm_url[CONFIG_STR]; /* empty = NULL = LCM's default / $LCM_DEFAULT_URL */
+    char calibration_channel[64];
+    char status_channel[64];
+
+    config_input tracker;
+    config_input joints;
+
+    char robot_model[32]; /* built-in name, used when robot_model_file is empty */
+    char robot_model_file[CONFIG_STR];
+    int robot_model_file_line;
+    axyb_robot_model model; /* resolved by config_load (builtin or parsed file) */
+
+    /* [station] */
+    double settle_time;     /* s the joints must be still before a pair is taken */
+    double joint_still_deg; /* max joint excursion over the window */
+    double spread_pos;      /* max tracker position spread (length unit, distance from mean) */
+    double spread_rot_deg;  /* max tracker rotation spread (angle from the mean rotation) */
+    int min_samples;        /* visible tracker samples needed in the window */
+    double max_dropout;     /* max fraction of tracker samples not visible in the window */
+    double max_latency;     /* s to wait for the later stream before judging a window */
+    double max_future;      /* s a sample timestamp may lead the host clock */
+    int auto_detect;        /* 1: stations detected automatically; 0: capture by command only */
+
+    /* [solve] */
+    char method[16]; /* axyb_method_name: auto, ml, zhuang, shah, li */
+    int min_pairs;
+    int max_pairs;
+    double sigma_rot_deg; /* 0 = estimate from the data */
+    double sigma_pos;
+    int robust;
+
+    /* [commands] */
+    int commands_enabled;
+    char command_channel[64];
+
+    /* [state] */
+    char state_directory[CONFIG_STR];
+} config;
+
+/* The defaults (the values daemon/axybd.conf documents). */
+void config_default(config *cfg);
+
+/* Parses INI text. Returns 0 when there are no errors, else -1 with errs filled (sorted by
+ * line). The robot model is not resolved here (no file access): see config_resolve_model. */
+int config_parse(const char *text, size_t len, config *cfg, config_errors *errs);
+
+/* Reads and parses FILE, then resolves the robot model (builtin or model_file, the latter
+ * relative to FILE's directory when not absolute). */
+int config_load(const char *path, config *cfg, config_errors *errs);
+
+/* Fills out[] (at most max) with the input's driver options; the pointers refer into in. */
+size_t config_driver_options(const config_input *in, driver_option *out, size_t max);
+
+#endif

@@ -1,0 +1,642 @@
+/* axybd — the daemon proper (see daemon.h). One thread; nothing here blocks: the LCM descriptor
+ * is drained with lcm_handle_timeout(lcm, 0), drivers are called only when their descriptor is
+ * readable or their deadline passed, and the single timerfd is armed to the earliest of the
+ * status tick, the watchdog ping and the drivers' deadlines. */
+#include "daemon.h"
+
+#include <errno.h>
+#include <math.h>
+#include <signal.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <lcm/lcm.h>
+
+#include "axyb/formats.h"
+#include "axyb_calibration_t.h"
+#include "axyb_command_t.h"
+#include "axyb_daemon_status_t.h"
+#include "config.h"
+#include "inputs.h"
+#include "loop.h"
+#include "notify.h"
+#include "policy.h"
+#include "station.h"
+#include "store.h"
+
+#define STATUS_PERIOD_US 1000000
+#define LCM_DRAIN_MAX    1000 /* messages handled per wake-up before the loop looks elsewhere */
+#define LCM_ERROR_LIMIT  10   /* consecutive lcm_handle failures: the loop is not healthy */
+
+typedef struct axybd {
+    char config_path[4096];
+    config cfg;
+    char state_dir[4096];
+
+    lcm_t *lcm;
+    int lcm_fd;
+    lcm_subscription_t *cmd_sub;
+    inputs *in;
+    int drv_fds[2];
+    station *st;
+    store *store;
+    policy *pol;
+    notify *nt;
+    loop *lp;
+
+    int running;
+    int exit_code;
+    int lcm_errors; /* consecutive */
+    uint64_t undecodable_commands;
+    int64_t dropped_samples_extra; /* samples dropped outside the station (none so far) */
+
+    /* rates and ages */
+    uint64_t tracker_count, joints_count; /* valid samples since the last status */
+    int64_t tracker_last_mono, joints_last_mono;
+    int64_t status_last_mono, status_next, ping_next;
+    uint64_t ping_period;
+    char last_error[512];
+    char notified_status[128];
+    int save_failed;
+
+    /* debug: SIGUSR1 stalls the loop this long when AXYBD_DEBUG_STALL_MS is set */
+    long stall_ms;
+} axybd;
+
+static void logf_(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+static void logf_(const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vfprintf(stderr, fmt, ap);
+    va_end(ap);
+    fputc('\n', stderr);
+}
+
+static void set_error(axybd *d, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static void set_error(axybd *d, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(d->last_error, sizeof d->last_error, fmt, ap);
+    va_end(ap);
+    logf_("%s", d->last_error);
+}
+
+static void station_params_of(const config *c, station_params *p)
+{
+    p->settle_s = c->settle_time;
+    p->joint_still_rad = c->joint_still_deg * M_PI / 180.0;
+    p->spread_pos = c->spread_pos;
+    p->spread_rot_rad = c->spread_rot_deg * M_PI / 180.0;
+    p->min_samples = c->min_samples;
+    p->max_dropout = c->max_dropout;
+    p->max_latency_s = c->max_latency;
+    p->max_future_s = c->max_future;
+    p->auto_detect = c->auto_detect;
+}
+
+/* ---- publishing ---------------------------------------------------------------------- */
+
+static void publish_calibration(axybd *d)
+{
+    axyb_calibration_t msg;
+    policy_message(d->pol, loop_real_us(), &msg);
+    if (axyb_calibration_t_publish(d->lcm, d->cfg.calibration_channel, &msg) != 0)
+        set_error(d, "%s: publish failed", d->cfg.calibration_channel);
+}
+
+static void save_pairs(axybd *d)
+{
+    char msg[512];
+    if (store_save(d->store, msg, sizeof msg) != 0) {
+        d->save_failed = 1;
+        set_error(d, "saving pairs: %s", msg);
+    } else {
+        d->save_failed = 0;
+    }
+}
+
+static void save_calibration(axybd *d)
+{
+    char *json = policy_json(d->pol);
+    if (json == NULL)
+        return;
+    char msg[512];
+    if (store_write_file(d->state_dir, "calibration.json", json, strlen(json), 0, msg,
+                         sizeof msg) != 0) {
+        d->save_failed = 1;
+        set_error(d, "saving calibration: %s", msg);
+    }
+    free(json);
+}
+
+static void solve_and_publish(axybd *d, int force_publish)
+{
+    char msg[512];
+    policy_outcome o = policy_run(d->pol, d->store, msg, sizeof msg);
+    logf_("%s", msg);
+    if (o == POLICY_SOLVED) {
+        save_calibration(d);
+        publish_calibration(d);
+    } else if (o == POLICY_FAILED || force_publish) {
+        if (o == POLICY_FAILED)
+            snprintf(d->last_error, sizeof d->last_error, "%s", msg);
+        publish_calibration(d);
+    }
+}
+
+static const char *state_name(axybd *d, const station_stats *ss, int64_t now)
+{
+    if (d->save_failed || d->lcm_errors >= LCM_ERROR_LIMIT)
+        return "error";
+    int fresh = (d->joints_last_mono && now - d->joints_last_mono < 2000000) ||
+                (d->tracker_last_mono && now - d->tracker_last_mono < 2000000);
+    if (strcmp(ss->phase, "settling") == 0)
+        return "station";
+    if (policy_calibrated(d->pol))
+        return "calibrated";
+    return fresh ? "collecting" : "waiting";
+}
+
+static void publish_status(axybd *d, int64_t now)
+{
+    station_stats ss;
+    inputs_counters ic;
+    station_get_stats(d->st, &ss);
+    inputs_get_counters(d->in, &ic);
+    double dt = (now - d->status_last_mono) / 1e6;
+    if (dt <= 0)
+        dt = 1;
+    axyb_daemon_status_t m;
+    memset(&m, 0, sizeof m);
+    m.utime = loop_real_us();
+    m.state = (char *)state_name(d, &ss, now);
+    m.pairs = store_count(d->store);
+    m.stations_rejected = (int32_t)ss.rejected;
+    m.last_rejection = ss.last_rejection;
+    m.tracker_rate_hz = d->tracker_count / dt;
+    m.joints_rate_hz = d->joints_count / dt;
+    m.tracker_age_us = d->tracker_last_mono ? now - d->tracker_last_mono : -1;
+    m.joints_age_us = d->joints_last_mono ? now - d->joints_last_mono : -1;
+    m.tracker_link = (char *)inputs_link(d->in, 0);
+    m.joints_link = (char *)inputs_link(d->in, 1);
+    m.invalid_messages = (int64_t)(ic.invalid_nan + ic.invalid_quaternion + ic.invalid_joint_count +
+                                   ic.invalid_other);
+    m.undecodable_messages = (int64_t)(ic.undecodable + d->undecodable_commands);
+    m.dropped_samples = (int64_t)(ss.dropped_backwards + ss.dropped_future + ss.dropped_joints) +
+                        d->dropped_samples_extra;
+    m.driver_errors = (int64_t)ic.driver_errors;
+    /* The latest input problem names its kind and channel; a daemon error takes precedence. */
+    char last[512];
+    snprintf(last, sizeof last, "%s", d->last_error[0] ? d->last_error : ic.last_error);
+    m.last_error = last;
+    if (axyb_daemon_status_t_publish(d->lcm, d->cfg.status_channel, &m) != 0)
+        logf_("%s: publish failed", d->cfg.status_channel);
+    d->tracker_count = d->joints_count = 0;
+    d->status_last_mono = now;
+
+    char st[128];
+    snprintf(st, sizeof st, "STATUS=%s, %d pairs", m.state, m.pairs);
+    if (strcmp(st, d->notified_status) != 0) {
+        notify_send(d->nt, st);
+        snprintf(d->notified_status, sizeof d->notified_status, "%s", st);
+    }
+}
+
+/* ---- samples and stations ------------------------------------------------------------ */
+
+static void drain_station(axybd *d)
+{
+    station_event ev;
+    while (station_next_event(d->st, &ev)) {
+        if (ev.kind == STATION_EVENT_REJECTED) {
+            logf_("station rejected%s: %s", ev.by_command ? " (capture command)" : "", ev.message);
+            continue;
+        }
+        int dropped = store_add(d->store, &ev.pair);
+        const station_pair *p = &ev.pair;
+        logf_("pair %d%s: %d tracker samples (%d visible), %d joint samples, spread %.3g / "
+              "%.4f deg%s",
+              store_count(d->store), ev.by_command ? " (capture command)" : "", p->tracker_samples,
+              p->tracker_visible, p->joint_samples, p->spread_pos, p->spread_rot * 180 / M_PI,
+              dropped ? "; store full, oldest pair dropped" : "");
+        save_pairs(d);
+        solve_and_publish(d, 0);
+    }
+}
+
+static void on_tracker(void *user, const tracker_sample *s)
+{
+    axybd *d = user;
+    d->tracker_count++;
+    d->tracker_last_mono = loop_mono_us();
+    station_add_tracker(d->st, s, loop_real_us());
+    drain_station(d);
+}
+
+static void on_joints(void *user, const joint_sample *s)
+{
+    axybd *d = user;
+    d->joints_count++;
+    d->joints_last_mono = loop_mono_us();
+    station_add_joints(d->st, s, loop_real_us());
+    drain_station(d);
+}
+
+static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    axybd *d = user;
+    axyb_command_t c;
+    if (axyb_command_t_decode(rbuf->data, 0, (int)rbuf->data_size, &c) < 0) {
+        d->undecodable_commands++;
+        snprintf(d->last_error, sizeof d->last_error, "%s: undecodable payload", channel);
+        return;
+    }
+    int8_t cmd = c.command;
+    int32_t k = c.pair_index;
+    axyb_command_t_decode_cleanup(&c);
+    switch (cmd) {
+    case AXYB_COMMAND_T_CAPTURE:
+        logf_("command: capture");
+        station_capture(d->st);
+        drain_station(d);
+        break;
+    case AXYB_COMMAND_T_SOLVE:
+        logf_("command: solve");
+        solve_and_publish(d, 1);
+        break;
+    case AXYB_COMMAND_T_RESET:
+        logf_("command: reset (%d pairs dropped)", store_count(d->store));
+        store_clear(d->store);
+        save_pairs(d);
+        break;
+    case AXYB_COMMAND_T_DROP_PAIR:
+        if (store_drop(d->store, k) != 0) {
+            set_error(d, "command: drop pair %d: no such pair (%d pairs)", (int)k,
+                      store_count(d->store));
+        } else {
+            logf_("command: dropped pair %d", (int)k);
+            save_pairs(d);
+            solve_and_publish(d, 1);
+        }
+        break;
+    case AXYB_COMMAND_T_SAVE:
+        logf_("command: save");
+        save_pairs(d);
+        save_calibration(d);
+        break;
+    default:
+        set_error(d, "%s: unknown command %d", channel, (int)cmd);
+        break;
+    }
+}
+
+/* ---- setup and teardown -------------------------------------------------------------- */
+
+static void teardown_io(axybd *d)
+{
+    for (int i = 0; i < 2; i++) {
+        if (d->drv_fds[i] >= 0)
+            loop_unwatch(d->lp, d->drv_fds[i]);
+        d->drv_fds[i] = -1;
+    }
+    inputs_close(d->in);
+    d->in = NULL;
+    if (d->cmd_sub)
+        lcm_unsubscribe(d->lcm, d->cmd_sub);
+    d->cmd_sub = NULL;
+    if (d->lcm_fd >= 0)
+        loop_unwatch(d->lp, d->lcm_fd);
+    d->lcm_fd = -1;
+    if (d->lcm)
+        lcm_destroy(d->lcm);
+    d->lcm = NULL;
+}
+
+static int setup_io(axybd *d)
+{
+    const char *url = d->cfg.lcm_url[0] ? d->cfg.lcm_url : NULL;
+    d->lcm = lcm_create(url);
+    if (d->lcm == NULL) {
+        set_error(d, "lcm_create(%s) failed", url ? url : "default URL");
+        return -1;
+    }
+    inputs_callbacks cb = {on_tracker, on_joints, d};
+    char err[512];
+    d->in = inputs_open(&d->cfg, d->cfg.model.joints, d->lcm, &cb, err, sizeof err);
+    if (d->in == NULL) {
+        set_error(d, "inputs: %s", err);
+        return -1;
+    }
+    if (d->cfg.commands_enabled) {
+        d->cmd_sub = lcm_subscribe(d->lcm, d->cfg.command_channel, on_command, d);
+        if (d->cmd_sub == NULL) {
+            set_error(d, "cannot subscribe to %s", d->cfg.command_channel);
+            return -1;
+        }
+    }
+    d->lcm_fd = lcm_get_fileno(d->lcm);
+    if (d->lcm_fd < 0 || loop_watch(d->lp, d->lcm_fd) != 0) {
+        set_error(d, "lcm: no descriptor to poll");
+        return -1;
+    }
+    d->lcm_errors = 0;
+    logf_("inputs: tracker %s%s%s, joints %s%s%s; commands %s", d->cfg.tracker.source,
+          strcmp(d->cfg.tracker.source, "lcm") == 0 ? " " : "",
+          strcmp(d->cfg.tracker.source, "lcm") == 0 ? d->cfg.tracker.channel : "",
+          d->cfg.joints.source, strcmp(d->cfg.joints.source, "lcm") == 0 ? " " : "",
+          strcmp(d->cfg.joints.source, "lcm") == 0 ? d->cfg.joints.channel : "",
+          d->cfg.commands_enabled ? d->cfg.command_channel : "disabled");
+    return 0;
+}
+
+/* Watches the drivers' current descriptors (they change across reconnects). */
+static void sync_driver_fds(axybd *d)
+{
+    int fds[2];
+    inputs_fds(d->in, fds);
+    for (int i = 0; i < 2; i++) {
+        if (fds[i] == d->drv_fds[i])
+            continue;
+        if (d->drv_fds[i] >= 0)
+            loop_unwatch(d->lp, d->drv_fds[i]);
+        d->drv_fds[i] = -1;
+        if (fds[i] >= 0 && loop_watch(d->lp, fds[i]) == 0)
+            d->drv_fds[i] = fds[i];
+    }
+}
+
+static void print_config_errors(const char *path, const config_errors *errs)
+{
+    for (int i = 0; i < errs->count; i++) {
+        if (errs->items[i].line > 0)
+            logf_("%s:%d: %s", path, errs->items[i].line, errs->items[i].message);
+        else
+            logf_("%s: %s", path, errs->items[i].message);
+    }
+    if (errs->truncated)
+        logf_("%s: more errors not shown", path);
+}
+
+static void resolve_state_dir(axybd *d)
+{
+    /* systemd may list several directories separated by ':'; ours is the first. */
+    const char *env = getenv("STATE_DIRECTORY");
+    if (env != NULL && env[0] != '\0') {
+        size_t n = strcspn(env, ":");
+        snprintf(d->state_dir, sizeof d->state_dir, "%.*s", (int)n, env);
+    } else {
+        snprintf(d->state_dir, sizeof d->state_dir, "%s", d->cfg.state_directory);
+    }
+}
+
+static void restore_state(axybd *d)
+{
+    char msg[1024];
+    int rc = store_load(d->store, msg, sizeof msg);
+    if (rc != 0)
+        set_error(d, "state: %s", msg);
+    logf_("state directory %s: %d pairs loaded", d->state_dir, store_count(d->store));
+    size_t len;
+    char *json = store_read_file(d->state_dir, "calibration.json", &len, msg, sizeof msg);
+    if (json != NULL) {
+        axyb_transform tool, base;
+        axyb_error e;
+        if (axyb_calibration_parse(json, len, &tool, &base, &e) == AXYB_OK)
+            policy_restore(d->pol, &tool, &base);
+        else
+            set_error(d, "state: %s/calibration.json:%d: %s", d->state_dir, e.line, e.message);
+        free(json);
+    } else if (msg[0]) {
+        set_error(d, "state: %s", msg);
+    }
+}
+
+static void reload(axybd *d)
+{
+    config_errors *errs = malloc(sizeof *errs);
+    config *nc = malloc(sizeof *nc);
+    if (errs == NULL || nc == NULL) {
+        set_error(d, "reload: out of memory");
+        free(errs);
+        free(nc);
+        return;
+    }
+    notify_send(d->nt, "RELOADING=1");
+    if (config_load(d->config_path, nc, errs) != 0) {
+        print_config_errors(d->config_path, errs);
+        set_error(d, "reload: %s has errors; keeping the running configuration", d->config_path);
+    } else {
+        char err[512];
+        policy *np = policy_create();
+        if (np == NULL || policy_configure(np, nc, err, sizeof err) != 0) {
+            set_error(d, "reload: %s", np ? err : "out of memory");
+            policy_destroy(np);
+        } else {
+            policy_destroy(d->pol);
+            d->pol = np;
+            if (strcmp(nc->state_directory, d->cfg.state_directory) != 0 &&
+                getenv("STATE_DIRECTORY") == NULL)
+                logf_("reload: [state] directory change takes effect at the next start");
+            snprintf(nc->state_directory, sizeof nc->state_directory, "%s", d->cfg.state_directory);
+            teardown_io(d);
+            d->cfg = *nc;
+            station_params sp;
+            station_params_of(&d->cfg, &sp);
+            station *ns = station_create(&sp);
+            if (ns != NULL) {
+                station_destroy(d->st);
+                d->st = ns;
+            }
+            store_set_max(d->store, d->cfg.max_pairs);
+            d->last_error[0] = '\0';
+            if (setup_io(d) != 0) {
+                d->running = 0;
+                d->exit_code = 1;
+            }
+            logf_("reload: %s applied; %d pairs kept", d->config_path, store_count(d->store));
+            /* Keep the restored calibration's poses unless the kept pairs solve again. */
+            char cmsg[1024];
+            size_t len;
+            char *json = store_read_file(d->state_dir, "calibration.json", &len, cmsg, sizeof cmsg);
+            if (json) {
+                axyb_transform tool, base;
+                axyb_error e;
+                if (axyb_calibration_parse(json, len, &tool, &base, &e) == AXYB_OK)
+                    policy_restore(d->pol, &tool, &base);
+                free(json);
+            }
+            if (store_count(d->store) > 0 && d->running)
+                solve_and_publish(d, 0);
+        }
+    }
+    notify_send(d->nt, "READY=1");
+    free(errs);
+    free(nc);
+}
+
+/* ---- the loop ------------------------------------------------------------------------- */
+
+static void handle_lcm(axybd *d)
+{
+    for (int i = 0; i < LCM_DRAIN_MAX; i++) {
+        int r = lcm_handle_timeout(d->lcm, 0);
+        if (r > 0) {
+            d->lcm_errors = 0;
+            continue;
+        }
+        if (r < 0 && ++d->lcm_errors == LCM_ERROR_LIMIT)
+            set_error(d, "lcm_handle keeps failing: the loop is unhealthy");
+        break;
+    }
+}
+
+static void arm_timer(axybd *d)
+{
+    int64_t t = d->status_next;
+    if (d->ping_period && d->ping_next < t)
+        t = d->ping_next;
+    int64_t dl = inputs_next_deadline(d->in);
+    if (dl >= 0 && dl < t)
+        t = dl;
+    loop_arm(d->lp, t);
+}
+
+static void stall(axybd *d)
+{
+    if (d->stall_ms <= 0) {
+        logf_("SIGUSR1 ignored (set AXYBD_DEBUG_STALL_MS to make it stall the loop for tests)");
+        return;
+    }
+    logf_("debug: stalling the loop for %ld ms", d->stall_ms);
+    struct timespec ts = {d->stall_ms / 1000, (d->stall_ms % 1000) * 1000000L};
+    while (nanosleep(&ts, &ts) != 0 && errno == EINTR) {
+    }
+}
+
+static void run_loop(axybd *d)
+{
+    while (d->running) {
+        sync_driver_fds(d);
+        arm_timer(d);
+        loop_event ev[16];
+        int n = loop_wait(d->lp, ev, 16, -1);
+        if (n < 0) {
+            set_error(d, "epoll_wait: %s", strerror(errno));
+            d->exit_code = 1;
+            break;
+        }
+        int64_t now = loop_mono_us();
+        for (int i = 0; i < n && d->running; i++) {
+            if (ev[i].kind == LOOP_SIGNAL) {
+                if (ev[i].signo == SIGTERM || ev[i].signo == SIGINT) {
+                    logf_("%s: exiting", ev[i].signo == SIGTERM ? "SIGTERM" : "SIGINT");
+                    d->running = 0;
+                } else if (ev[i].signo == SIGHUP) {
+                    reload(d);
+                } else if (ev[i].signo == SIGUSR1) {
+                    stall(d);
+                }
+            } else if (ev[i].kind == LOOP_TIMER) {
+                inputs_on_timer(d->in, now);
+            } else if (ev[i].fd == d->lcm_fd) {
+                handle_lcm(d);
+            } else {
+                inputs_on_readable(d->in, ev[i].fd, now);
+            }
+        }
+        now = loop_mono_us();
+        if (now >= d->status_next) {
+            publish_status(d, now);
+            d->status_next = now + STATUS_PERIOD_US;
+        }
+        /* The ping comes from the loop itself, after a pass over its events: a loop that is
+         * stuck (or stopped) sends none and systemd's watchdog fires. */
+        if (d->ping_period && now >= d->ping_next && d->lcm_errors < LCM_ERROR_LIMIT) {
+            notify_send(d->nt, "WATCHDOG=1");
+            d->ping_next = now + (int64_t)d->ping_period;
+        }
+    }
+}
+
+int daemon_run(const char *config_path)
+{
+    axybd *d = calloc(1, sizeof *d);
+    config_errors *errs = malloc(sizeof *errs);
+    if (d == NULL || errs == NULL) {
+        logf_("out of memory");
+        free(d);
+        free(errs);
+        return 1;
+    }
+    int rc = 1;
+    d->lcm_fd = d->drv_fds[0] = d->drv_fds[1] = -1;
+    snprintf(d->config_path, sizeof d->config_path, "%s", config_path);
+    if (config_load(config_path, &d->cfg, errs) != 0) {
+        print_config_errors(config_path, errs);
+        free(errs);
+        free(d);
+        return 2;
+    }
+    free(errs);
+    const char *stall_env = getenv("AXYBD_DEBUG_STALL_MS");
+    d->stall_ms = stall_env ? strtol(stall_env, NULL, 10) : 0;
+
+    char err[512];
+    d->nt = notify_open(err, sizeof err);
+    if (d->nt && err[0])
+        logf_("%s", err);
+    d->lp = loop_create(err, sizeof err);
+    d->pol = policy_create();
+    station_params sp;
+    station_params_of(&d->cfg, &sp);
+    d->st = station_create(&sp);
+    resolve_state_dir(d);
+    d->store = store_create(d->state_dir, d->cfg.max_pairs);
+    if (d->nt == NULL || d->lp == NULL || d->pol == NULL || d->st == NULL || d->store == NULL) {
+        logf_("setup failed: %s", d->lp == NULL ? err : "out of memory");
+        goto out;
+    }
+    if (policy_configure(d->pol, &d->cfg, err, sizeof err) != 0) {
+        logf_("%s", err);
+        rc = 2;
+        goto out;
+    }
+    restore_state(d);
+    if (setup_io(d) != 0)
+        goto out;
+    d->running = 1;
+    int64_t now = loop_mono_us();
+    d->status_last_mono = now;
+    d->status_next = now;
+    d->ping_period = notify_watchdog_usec(d->nt) / 2;
+    d->ping_next = now;
+    logf_("axybd ready: robot %s (%d joints), method %s, state %s", d->cfg.model.name,
+          d->cfg.model.joints, d->cfg.method, d->state_dir);
+    char ready[160];
+    snprintf(ready, sizeof ready, "READY=1\nSTATUS=%s, %d pairs",
+             policy_calibrated(d->pol) ? "calibrated" : "waiting", store_count(d->store));
+    notify_send(d->nt, ready);
+    if (store_count(d->store) > 0)
+        solve_and_publish(d, 0); /* a restart republishes what the kept pairs give */
+    else if (policy_calibrated(d->pol))
+        publish_calibration(d);
+    run_loop(d);
+    rc = d->exit_code;
+    notify_send(d->nt, "STOPPING=1");
+    save_pairs(d); /* already saved at each pair; a last save costs nothing */
+out:
+    teardown_io(d);
+    store_destroy(d->store);
+    station_destroy(d->st);
+    policy_destroy(d->pol);
+    loop_destroy(d->lp);
+    notify_close(d->nt);
+    free(d);
+    return rc;
+}

@@ -1,0 +1,341 @@
+/* axybd — inputs (see inputs.h). */
+#include "inputs.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "axyb_joint_state_t.h"
+#include "axyb_tracker_pose_t.h"
+#include "driver.h"
+
+/* Tracker quaternions carry a few decimals (NDI: 1e-4 per component), so the unit check is
+ * looser than the solver's; within it the quaternion is normalised. */
+#define QUAT_TOL 1e-3
+/* The LCM provider's receive queue per subscription: deep enough for bursts at kHz rates. */
+#define LCM_QUEUE 10000
+
+typedef struct input {
+    inputs *owner;
+    int is_tracker;
+    char id[64];
+    lcm_subscription_t *sub;
+    const driver_type *type;
+    driver *drv;
+} input;
+
+struct inputs {
+    lcm_t *lcm;
+    inputs_callbacks cb;
+    int model_joints;
+    input in[2]; /* 0 tracker, 1 joints */
+    inputs_counters c;
+};
+
+static void note(inputs *in, const char *channel, const char *why)
+{
+    snprintf(in->c.last_error, sizeof in->c.last_error, "%s: %s", channel, why);
+}
+
+static int all_finite(const double *v, int n)
+{
+    for (int i = 0; i < n; i++)
+        if (!isfinite(v[i]))
+            return 0;
+    return 1;
+}
+
+int inputs_check_tracker(tracker_sample *s, inputs_counters *c, char *why, size_t why_len)
+{
+    if (s->utime <= 0) {
+        c->invalid_other++;
+        snprintf(why, why_len, "invalid tracker sample: utime %lld", (long long)s->utime);
+        return -1;
+    }
+    if (!s->visible)
+        return 0; /* the pose fields are meaningless then */
+    if (!all_finite(s->position, 3) || !all_finite(s->orientation, 4)) {
+        c->invalid_nan++;
+        snprintf(why, why_len, "invalid tracker sample: NaN or Inf in the pose");
+        return -1;
+    }
+    double *q = s->orientation;
+    double norm = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    if (fabs(norm - 1.0) > QUAT_TOL) {
+        c->invalid_quaternion++;
+        snprintf(why, why_len, "invalid tracker sample: quaternion norm %.6g is not 1", norm);
+        return -1;
+    }
+    for (int k = 0; k < 4; k++)
+        q[k] /= norm;
+    return 0;
+}
+
+int inputs_check_joints(const joint_sample *s, int model_joints, inputs_counters *c, char *why,
+                        size_t why_len)
+{
+    if (s->num_joints != model_joints) {
+        c->invalid_joint_count++;
+        snprintf(why, why_len, "invalid joint state: %d joints, the robot model has %d",
+                 s->num_joints, model_joints);
+        return -1;
+    }
+    if (s->utime <= 0) {
+        c->invalid_other++;
+        snprintf(why, why_len, "invalid joint state: utime %lld", (long long)s->utime);
+        return -1;
+    }
+    if (!all_finite(s->position, s->num_joints) ||
+        (s->has_velocity && !all_finite(s->velocity, s->num_joints))) {
+        c->invalid_nan++;
+        snprintf(why, why_len, "invalid joint state: NaN or Inf in the joint values");
+        return -1;
+    }
+    return 0;
+}
+
+static void deliver_tracker(input *ip, tracker_sample *s, const char *where)
+{
+    inputs *in = ip->owner;
+    char why[160];
+    if (ip->id[0] != '\0' && strcmp(ip->id, s->target_id) != 0) {
+        in->c.other_id++;
+        return;
+    }
+    if (inputs_check_tracker(s, &in->c, why, sizeof why) != 0) {
+        note(in, where, why);
+        return;
+    }
+    in->c.tracker_msgs++;
+    in->cb.tracker(in->cb.user, s);
+}
+
+static void deliver_joints(input *ip, const joint_sample *s, const char *where)
+{
+    inputs *in = ip->owner;
+    char why[160];
+    if (ip->id[0] != '\0' && strcmp(ip->id, s->robot_id) != 0) {
+        in->c.other_id++;
+        return;
+    }
+    if (inputs_check_joints(s, in->model_joints, &in->c, why, sizeof why) != 0) {
+        note(in, where, why);
+        return;
+    }
+    in->c.joint_msgs++;
+    in->cb.joints(in->cb.user, s);
+}
+
+static void copy_id(char *dst, const char *src)
+{
+    snprintf(dst, SAMPLE_ID_LEN, "%s", src ? src : "");
+}
+
+/* Raw subscriptions: the generated typed handlers print and swallow decode errors, which would
+ * leave truncated and foreign payloads uncounted. */
+static void on_tracker_lcm(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    input *ip = user;
+    axyb_tracker_pose_t m;
+    if (axyb_tracker_pose_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0) {
+        ip->owner->c.undecodable++;
+        note(ip->owner, channel, "undecodable payload (truncated, or not axyb_tracker_pose_t)");
+        return;
+    }
+    tracker_sample s;
+    memset(&s, 0, sizeof s);
+    s.utime = m.utime;
+    copy_id(s.tracker_id, m.tracker_id);
+    copy_id(s.target_id, m.target_id);
+    s.frame = m.frame;
+    memcpy(s.position, m.position, sizeof s.position);
+    memcpy(s.orientation, m.orientation, sizeof s.orientation);
+    s.error_rms = m.error_rms;
+    s.visible = m.visible != 0;
+    axyb_tracker_pose_t_decode_cleanup(&m);
+    deliver_tracker(ip, &s, channel);
+}
+
+static void on_joints_lcm(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    input *ip = user;
+    inputs *in = ip->owner;
+    axyb_joint_state_t m;
+    if (axyb_joint_state_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0) {
+        in->c.undecodable++;
+        note(in, channel, "undecodable payload (truncated, or not axyb_joint_state_t)");
+        return;
+    }
+    joint_sample s;
+    memset(&s, 0, sizeof s);
+    s.utime = m.utime;
+    copy_id(s.robot_id, m.robot_id);
+    int ok = 1;
+    if (m.num_joints < 1 || m.num_joints > SAMPLE_MAX_JOINTS) {
+        in->c.invalid_joint_count++;
+        char why[96];
+        snprintf(why, sizeof why, "invalid joint state: num_joints %d outside 1..%d", m.num_joints,
+                 SAMPLE_MAX_JOINTS);
+        note(in, channel, why);
+        ok = 0;
+    } else if (m.num_velocities != 0 && m.num_velocities != m.num_joints) {
+        in->c.invalid_other++;
+        note(in, channel, "invalid joint state: num_velocities is neither 0 nor num_joints");
+        ok = 0;
+    } else {
+        s.num_joints = m.num_joints;
+        memcpy(s.position, m.position, sizeof(double) * (size_t)m.num_joints);
+        s.has_velocity = m.num_velocities > 0;
+        if (s.has_velocity)
+            memcpy(s.velocity, m.velocity, sizeof(double) * (size_t)m.num_velocities);
+    }
+    axyb_joint_state_t_decode_cleanup(&m);
+    if (ok)
+        deliver_joints(ip, &s, channel);
+}
+
+static void on_driver_sample(void *user, const void *sample)
+{
+    input *ip = user;
+    if (ip->is_tracker) {
+        tracker_sample s = *(const tracker_sample *)sample;
+        deliver_tracker(ip, &s, ip->type->name);
+    } else {
+        deliver_joints(ip, (const joint_sample *)sample, ip->type->name);
+    }
+}
+
+static int open_one(inputs *in, input *ip, const config_input *ci, int is_tracker, char *err,
+                    size_t err_len)
+{
+    ip->owner = in;
+    ip->is_tracker = is_tracker;
+    snprintf(ip->id, sizeof ip->id, "%s", ci->id);
+    if (strcmp(ci->source, "lcm") == 0) {
+        ip->sub =
+            lcm_subscribe(in->lcm, ci->channel, is_tracker ? on_tracker_lcm : on_joints_lcm, ip);
+        if (ip->sub == NULL) {
+            snprintf(err, err_len, "cannot subscribe to %s", ci->channel);
+            return -1;
+        }
+        lcm_subscription_set_queue_capacity(ip->sub, LCM_QUEUE);
+        return 0;
+    }
+    ip->type = driver_find(ci->source);
+    if (ip->type == NULL) {
+        snprintf(err, err_len, "[%s] source '%s' is not built in",
+                 is_tracker ? "tracker" : "joints", ci->source);
+        return -1;
+    }
+    driver_option opts[CONFIG_MAX_DRIVER_OPTIONS];
+    size_t n = config_driver_options(ci, opts, CONFIG_MAX_DRIVER_OPTIONS);
+    char derr[200] = "";
+    if (ip->type->open(opts, n, on_driver_sample, ip, &ip->drv, derr, sizeof derr) != 0) {
+        snprintf(err, err_len, "[%s] %s: %s", is_tracker ? "tracker" : "joints", ci->source, derr);
+        ip->drv = NULL;
+        return -1;
+    }
+    return 0;
+}
+
+inputs *inputs_open(const config *cfg, int model_joints, lcm_t *lcm, const inputs_callbacks *cb,
+                    char *err, size_t err_len)
+{
+    inputs *in = calloc(1, sizeof *in);
+    if (in == NULL) {
+        snprintf(err, err_len, "out of memory");
+        return NULL;
+    }
+    in->lcm = lcm;
+    in->cb = *cb;
+    in->model_joints = model_joints;
+    if (open_one(in, &in->in[0], &cfg->tracker, 1, err, err_len) != 0 ||
+        open_one(in, &in->in[1], &cfg->joints, 0, err, err_len) != 0) {
+        inputs_close(in);
+        return NULL;
+    }
+    return in;
+}
+
+void inputs_close(inputs *in)
+{
+    if (in == NULL)
+        return;
+    for (int i = 0; i < 2; i++) {
+        if (in->in[i].sub)
+            lcm_unsubscribe(in->lcm, in->in[i].sub);
+        if (in->in[i].drv)
+            in->in[i].type->close(in->in[i].drv);
+    }
+    free(in);
+}
+
+void inputs_fds(inputs *in, int fds[2])
+{
+    for (int i = 0; i < 2; i++)
+        fds[i] = in->in[i].drv ? in->in[i].type->fd(in->in[i].drv) : -1;
+}
+
+void inputs_on_readable(inputs *in, int fd, int64_t mono_us)
+{
+    for (int i = 0; i < 2; i++) {
+        input *ip = &in->in[i];
+        if (ip->drv && ip->type->fd(ip->drv) == fd) {
+            ip->type->on_readable(ip->drv, mono_us);
+            return;
+        }
+    }
+}
+
+void inputs_on_timer(inputs *in, int64_t mono_us)
+{
+    for (int i = 0; i < 2; i++) {
+        input *ip = &in->in[i];
+        if (ip->drv) {
+            int64_t d = ip->type->next_deadline(ip->drv);
+            if (d >= 0 && d <= mono_us)
+                ip->type->on_timer(ip->drv, mono_us);
+        }
+    }
+}
+
+int64_t inputs_next_deadline(inputs *in)
+{
+    int64_t best = -1;
+    for (int i = 0; i < 2; i++) {
+        input *ip = &in->in[i];
+        if (ip->drv) {
+            int64_t d = ip->type->next_deadline(ip->drv);
+            if (d >= 0 && (best < 0 || d < best))
+                best = d;
+        }
+    }
+    return best;
+}
+
+const char *inputs_link(inputs *in, int which)
+{
+    input *ip = &in->in[which ? 1 : 0];
+    if (ip->drv == NULL)
+        return "lcm";
+    return driver_link_name(ip->type->link(ip->drv));
+}
+
+void inputs_get_counters(inputs *in, inputs_counters *out)
+{
+    *out = in->c;
+    out->driver_errors = 0;
+    for (int i = 0; i < 2; i++) {
+        input *ip = &in->in[i];
+        if (ip->drv) {
+            driver_stats ds;
+            memset(&ds, 0, sizeof ds);
+            ip->type->stats(ip->drv, &ds);
+            out->driver_errors += ds.bad_crc + ds.truncated + ds.garbage + ds.device_errors;
+            if (ds.last_error[0] != '\0' && out->last_error[0] == '\0')
+                snprintf(out->last_error, sizeof out->last_error, "%s: %s", ip->type->name,
+                         ds.last_error);
+        }
+    }
+}

@@ -1,0 +1,67 @@
+/* axybd — the calibration daemon: command line. */
+#include <stdio.h>
+#include <string.h>
+
+#include "config.h"
+#include "daemon.h"
+#include "driver.h"
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "Usage: axybd --config FILE\n"
+            "       axybd --check-config FILE\n"
+            "\n"
+            "The axyb calibration daemon: listens to a tracker and a robot's joints (LCM channels\n"
+            "or hardware drivers), detects stations where the robot stands still, collects one\n"
+            "averaged pair per station, solves A_i X = Y B_i and publishes TOOL (tool_in_flange)\n"
+            "and BASE (base_in_world) on LCM; pairs and the calibration persist in the state\n"
+            "directory ($STATE_DIRECTORY, else [state] directory).\n"
+            "\n"
+            "  --config FILE        run with this configuration (INI; see daemon/axybd.conf)\n"
+            "  --check-config FILE  check FILE, print 'FILE:LINE: problem' per error and exit 2,\n"
+            "                       or print 'ok' and exit 0\n"
+            "  --help               this text\n"
+            "\n"
+            "Signals: SIGTERM/SIGINT exit cleanly, SIGHUP reloads the configuration (collected\n"
+            "pairs are kept). Built-in input drivers:");
+    int any = 0;
+    for (size_t i = 0; driver_at(i) != NULL; i++) {
+        fprintf(f, " %s", driver_at(i)->name);
+        any = 1;
+    }
+    fprintf(f, "%s (besides lcm).\n", any ? "" : " none");
+}
+
+static int check_config(const char *path)
+{
+    static config cfg; /* large; main's own storage, not shared */
+    static config_errors errs;
+    if (config_load(path, &cfg, &errs) != 0) {
+        for (int i = 0; i < errs.count; i++) {
+            if (errs.items[i].line > 0)
+                printf("%s:%d: %s\n", path, errs.items[i].line, errs.items[i].message);
+            else
+                printf("%s: %s\n", path, errs.items[i].message);
+        }
+        if (errs.truncated)
+            printf("%s: more errors not shown\n", path);
+        return 2;
+    }
+    printf("ok\n");
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc == 2 && strcmp(argv[1], "--help") == 0) {
+        usage(stdout);
+        return 0;
+    }
+    if (argc == 3 && strcmp(argv[1], "--check-config") == 0)
+        return check_config(argv[2]);
+    if (argc == 3 && strcmp(argv[1], "--config") == 0)
+        return daemon_run(argv[2]);
+    usage(stderr);
+    return 2;
+}

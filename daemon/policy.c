@@ -1,0 +1,276 @@
+/* axybd — solve policy (see policy.h). */
+#include "policy.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "axyb/formats.h"
+
+struct policy {
+    axyb_options opt;
+    axyb_method configured;
+    int min_pairs;
+    axyb_robot_model model;
+
+    axyb_pair *pairs;
+    axyb_residual *res;
+    double *res_pos, *res_rot;
+    int8_t *outlier;
+    size_t cap, m;
+
+    /* The last run. */
+    policy_outcome outcome;
+    axyb_status status;
+    char diagnostics[1024];
+    /* The last good solve (or a restored calibration). */
+    int calibrated;
+    int restored;
+    axyb_result good;
+    size_t good_m;
+    axyb_residual *good_res;
+};
+
+policy *policy_create(void)
+{
+    policy *p = calloc(1, sizeof *p);
+    if (p == NULL)
+        return NULL;
+    axyb_options_default(&p->opt);
+    return p;
+}
+
+void policy_destroy(policy *p)
+{
+    if (p == NULL)
+        return;
+    free(p->pairs);
+    free(p->res);
+    free(p->res_pos);
+    free(p->res_rot);
+    free(p->outlier);
+    free(p->good_res);
+    free(p);
+}
+
+int policy_configure(policy *p, const config *cfg, char *err, size_t err_len)
+{
+    axyb_error e;
+    axyb_method m;
+    if (axyb_method_from_name(cfg->method, &m, &e) != AXYB_OK) {
+        snprintf(err, err_len, "[solve] method: %s", e.message);
+        return -1;
+    }
+    if (axyb_model_validate(&cfg->model, &e) != AXYB_OK) {
+        snprintf(err, err_len, "[robot] %s", e.message);
+        return -1;
+    }
+    axyb_options_default(&p->opt);
+    p->opt.method = m;
+    p->configured = m;
+    p->opt.sigma_rot = cfg->sigma_rot_deg * M_PI / 180.0;
+    p->opt.sigma_pos = cfg->sigma_pos;
+    p->opt.robust = cfg->robust;
+    p->min_pairs = cfg->min_pairs;
+    p->model = cfg->model;
+    return 0;
+}
+
+static int reserve(policy *p, size_t m)
+{
+    if (m <= p->cap)
+        return 0;
+    size_t cap = m < 16 ? 16 : m * 2;
+    axyb_pair *np = realloc(p->pairs, cap * sizeof *np);
+    if (np)
+        p->pairs = np;
+    axyb_residual *nr = realloc(p->res, cap * sizeof *nr);
+    if (nr)
+        p->res = nr;
+    axyb_residual *ng = realloc(p->good_res, cap * sizeof *ng);
+    if (ng)
+        p->good_res = ng;
+    double *a = realloc(p->res_pos, cap * sizeof *a);
+    if (a)
+        p->res_pos = a;
+    double *b = realloc(p->res_rot, cap * sizeof *b);
+    if (b)
+        p->res_rot = b;
+    int8_t *o = realloc(p->outlier, cap * sizeof *o);
+    if (o)
+        p->outlier = o;
+    if (!np || !nr || !ng || !a || !b || !o)
+        return -1;
+    p->cap = cap;
+    return 0;
+}
+
+int policy_pair(const policy *p, const station_pair *sp, axyb_pair *out, axyb_error *err)
+{
+    memset(out, 0, sizeof *out);
+    const axyb_quat q = {sp->orientation[0], sp->orientation[1], sp->orientation[2],
+                         sp->orientation[3]};
+    axyb_status s = axyb_transform_from_quat(&q, sp->position, AXYB_QUAT_TOL, &out->A, err);
+    if (s != AXYB_OK)
+        return -1;
+    /* B_i = T_base_flange = FK(q_i) (eq. 4) from the station's averaged joints. */
+    s = axyb_fk(&p->model, sp->q, (size_t)sp->num_joints, &out->B, err);
+    return s == AXYB_OK ? 0 : -1;
+}
+
+static void keep_good(policy *p, const axyb_result *r, size_t m)
+{
+    p->good = *r;
+    p->good_m = m;
+    memcpy(p->good_res, p->res, m * sizeof *p->res);
+    p->calibrated = 1;
+    p->restored = 0;
+}
+
+policy_outcome policy_run(policy *p, const store *st, char *msg, size_t msg_len)
+{
+    size_t m = (size_t)store_count(st);
+    p->m = 0;
+    if (reserve(p, m) != 0) {
+        snprintf(msg, msg_len, "out of memory for %zu pairs", m);
+        return p->outcome = POLICY_NOT_READY;
+    }
+    axyb_error e;
+    for (size_t i = 0; i < m; i++) {
+        if (policy_pair(p, store_get(st, (int)i), &p->pairs[i], &e) != 0) {
+            /* Cannot happen for pairs the detector made; a hand-edited pairs.json could. */
+            snprintf(msg, msg_len, "pair %zu: %s", i, e.message);
+            p->status = AXYB_EINPUT;
+            snprintf(p->diagnostics, sizeof p->diagnostics, "%s", msg);
+            return p->outcome = POLICY_FAILED;
+        }
+    }
+    p->m = m;
+    axyb_diagnostics diag;
+    memset(&diag, 0, sizeof diag);
+    if ((int)m < p->min_pairs) {
+        snprintf(msg, msg_len, "%zu of %d pairs needed before solving", m, p->min_pairs);
+        return p->outcome = POLICY_NOT_READY;
+    }
+    if (axyb_check(p->pairs, m, p->opt.tol, &diag, &e) != AXYB_OK) {
+        snprintf(msg, msg_len, "%zu pairs do not determine X and Y yet: %s", m,
+                 diag.summary[0] ? diag.summary : e.message);
+        return p->outcome = POLICY_NOT_READY;
+    }
+    axyb_result r;
+    axyb_status s = axyb_solve(p->pairs, m, &p->opt, &r, p->res, &e);
+    char fallback[400] = "";
+    if (s == AXYB_EINVAL &&
+        (p->opt.method == AXYB_METHOD_AUTO || p->opt.method == AXYB_METHOD_ML)) {
+        /* A libaxyb built without the refinement: fall back to the linear method and say so. */
+        snprintf(fallback, sizeof fallback, "method %s not available (%s); fell back to zhuang; ",
+                 axyb_method_name(p->opt.method), e.message);
+        axyb_options o = p->opt;
+        o.method = AXYB_METHOD_ZHUANG;
+        s = axyb_solve(p->pairs, m, &o, &r, p->res, &e);
+    }
+    p->status = s;
+    if (s != AXYB_OK) {
+        snprintf(p->diagnostics, sizeof p->diagnostics, "%s%s: %s", fallback, axyb_status_name(s),
+                 r.diag.summary[0] ? r.diag.summary : e.message);
+        snprintf(msg, msg_len, "solve failed on %zu pairs: %s", m, p->diagnostics);
+        return p->outcome = POLICY_FAILED;
+    }
+    keep_good(p, &r, m);
+    snprintf(p->diagnostics, sizeof p->diagnostics, "%s%s", fallback, r.diag.summary);
+    snprintf(msg, msg_len,
+             "solved %zu pairs with %s: rms %.3g (position), %.3g deg; %d outliers%s%s", m,
+             axyb_method_name(r.method), r.rms_position, r.rms_rotation * 180 / M_PI, r.outliers,
+             fallback[0] ? "; " : "", fallback);
+    return p->outcome = POLICY_SOLVED;
+}
+
+static void pose_of(const axyb_transform *t, axyb_pose_t *out)
+{
+    axyb_quat q;
+    axyb_quat_from_matrix(t->R, &q);
+    memcpy(out->position, t->t, sizeof out->position);
+    out->orientation[0] = q.w;
+    out->orientation[1] = q.x;
+    out->orientation[2] = q.y;
+    out->orientation[3] = q.z;
+}
+
+void policy_message(policy *p, int64_t utime, axyb_calibration_t *out)
+{
+    memset(out, 0, sizeof *out);
+    out->utime = utime;
+    out->method = (char *)"";
+    out->diagnostics = p->diagnostics;
+    out->residual_position = p->res_pos;
+    out->residual_rotation = p->res_rot;
+    out->outlier = p->outlier;
+    out->num_pairs = (int32_t)p->m;
+    switch (p->status) {
+    case AXYB_OK:
+        out->status = AXYB_CALIBRATION_T_STATUS_OK;
+        break;
+    case AXYB_EDEGENERATE:
+        out->status = AXYB_CALIBRATION_T_STATUS_DEGENERATE;
+        break;
+    case AXYB_ENOCONVERGE:
+        out->status = AXYB_CALIBRATION_T_STATUS_NO_CONVERGE;
+        break;
+    default:
+        out->status = AXYB_CALIBRATION_T_STATUS_INVALID;
+        break;
+    }
+    axyb_transform tool, base;
+    axyb_transform_identity(&tool);
+    axyb_transform_identity(&base);
+    if (p->calibrated) {
+        const axyb_result *g = &p->good;
+        /* TOOL = X^-1 = T_flange_tool; BASE = Y = T_world_base. */
+        axyb_transform_inverse(&g->X, &tool);
+        base = g->Y;
+        out->method = (char *)axyb_method_name(g->method);
+        memcpy(out->tool_std_rotation, g->std_tool_rot, sizeof out->tool_std_rotation);
+        memcpy(out->tool_std_translation, g->std_tool_pos, sizeof out->tool_std_translation);
+        memcpy(out->base_std_rotation, g->std_base_rot, sizeof out->base_std_rotation);
+        memcpy(out->base_std_translation, g->std_base_pos, sizeof out->base_std_translation);
+        out->rms_position = g->rms_position;
+        out->rms_rotation = g->rms_rotation;
+        if (!p->restored && p->outcome == POLICY_SOLVED) {
+            out->num_residuals = (int32_t)p->good_m;
+            for (size_t i = 0; i < p->good_m; i++) {
+                p->res_pos[i] = p->good_res[i].position;
+                p->res_rot[i] = p->good_res[i].rotation;
+                p->outlier[i] = p->good_res[i].outlier != 0;
+            }
+        }
+    }
+    pose_of(&tool, &out->tool_in_flange);
+    pose_of(&base, &out->base_in_world);
+}
+
+char *policy_json(const policy *p)
+{
+    if (!p->calibrated || p->restored)
+        return NULL;
+    return axyb_calibration_json(&p->good, p->good_res, p->good_m);
+}
+
+void policy_restore(policy *p, const axyb_transform *tool_in_flange,
+                    const axyb_transform *base_in_world)
+{
+    memset(&p->good, 0, sizeof p->good);
+    axyb_transform_inverse(tool_in_flange, &p->good.X);
+    p->good.Y = *base_in_world;
+    p->good.method = p->configured;
+    p->good_m = 0;
+    p->calibrated = 1;
+    p->restored = 1;
+    p->status = AXYB_OK;
+    snprintf(p->diagnostics, sizeof p->diagnostics, "restored from the state directory");
+}
+
+int policy_calibrated(const policy *p)
+{
+    return p->calibrated;
+}

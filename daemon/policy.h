@@ -1,0 +1,42 @@
+/* axybd — the solve policy: after each new pair, once axyb_check says the pairs determine X and
+ * Y (and there are at least min_pairs), solve with the configured method and keep the result for
+ * publishing (axyb_calibration_t) and for calibration.json. */
+#ifndef AXYBD_POLICY_H
+#define AXYBD_POLICY_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "axyb/solve.h"
+#include "axyb_calibration_t.h"
+#include "config.h"
+#include "store.h"
+
+typedef enum policy_outcome {
+    POLICY_NOT_READY = 0, /* too few pairs, or they do not determine X and Y yet */
+    POLICY_SOLVED = 1,
+    POLICY_FAILED = 2 /* the solve failed: the message says why, the last good result stands */
+} policy_outcome;
+
+typedef struct policy policy;
+
+policy *policy_create(void);
+void policy_destroy(policy *p);
+/* Method, noise, robust flag, min_pairs and the robot model (B_i = FK(q_i)). 0 or -1. */
+int policy_configure(policy *p, const config *cfg, char *err, size_t err_len);
+
+/* Checks and, when determined, solves the store's pairs. msg: one log line. */
+policy_outcome policy_run(policy *p, const store *st, char *msg, size_t msg_len);
+
+/* The last run as an LCM message; its arrays point into p (valid until the next run). */
+void policy_message(policy *p, int64_t utime, axyb_calibration_t *out);
+/* calibration.json of the last successful solve (malloc'd), NULL when there is none. */
+char *policy_json(const policy *p);
+/* A calibration restored from the state directory at start: the poses failures fall back to. */
+void policy_restore(policy *p, const axyb_transform *tool_in_flange,
+                    const axyb_transform *base_in_world);
+int policy_calibrated(const policy *p);
+/* B_i = T_base_flange of pair k under the configured model; 0 or -1 with err. */
+int policy_pair(const policy *p, const station_pair *sp, axyb_pair *out, axyb_error *err);
+
+#endif

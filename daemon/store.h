@@ -1,0 +1,49 @@
+/* axybd — the bounded pair store and its persistence in the state directory.
+ *
+ * Files (all written atomically: temp file, fsync, rename, fsync of the directory, so a crash or
+ * kill -9 leaves either the old or the new version, never a torn one):
+ *   pairs.json        the collected pairs (averaged joints and tracker pose per station)
+ *   pairs.json.bak    the previous generation of pairs.json (a hard link kept at each save)
+ *   calibration.json  the latest calibration (axyb_calibration_json: tool_in_flange, base_in_world)
+ * A pairs.json that cannot be read is renamed to pairs.json.corrupt (never overwritten by an
+ * empty store) and the .bak generation is loaded instead. */
+#ifndef AXYBD_STORE_H
+#define AXYBD_STORE_H
+
+#include <stddef.h>
+
+#include "station.h"
+
+typedef struct store store;
+
+/* dir: the state directory (created if missing when saving). NULL when out of memory. */
+store *store_create(const char *dir, int max_pairs);
+void store_destroy(store *s);
+void store_set_max(store *s, int max_pairs); /* drops the oldest pairs beyond it */
+
+/* Loads pairs.json. Returns 0 (loaded, or no file yet), 1 when pairs.json was unreadable and the
+ * .bak generation was loaded instead (msg says why), -1 when neither could be read (msg names
+ * the file, line and cause; the store is empty and the bad files are kept aside). */
+int store_load(store *s, char *msg, size_t msg_len);
+/* Saves pairs.json. 0 or -1 with msg. */
+int store_save(store *s, char *msg, size_t msg_len);
+
+/* Appends; when full the oldest pair is dropped (returns 1 then, else 0). */
+int store_add(store *s, const station_pair *p);
+int store_drop(store *s, int index); /* 0, or -1 when out of range */
+void store_clear(store *s);
+int store_count(const store *s);
+const station_pair *store_get(const store *s, int index);
+
+/* Writes dir/name atomically (temp, fsync, [link old to name.bak], rename, fsync dir). */
+int store_write_file(const char *dir, const char *name, const char *data, size_t len,
+                     int keep_backup, char *msg, size_t msg_len);
+/* Reads dir/name into a malloc'd NUL-terminated buffer; NULL with msg (ENOENT: msg empty). */
+char *store_read_file(const char *dir, const char *name, size_t *len, char *msg, size_t msg_len);
+
+/* The pairs.json text of a store, and its parser (exposed for tests). */
+char *store_to_json(const store *s);
+int store_from_json(store *s, const char *text, size_t len, const char *name, char *msg,
+                    size_t msg_len);
+
+#endif
