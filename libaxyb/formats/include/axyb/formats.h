@@ -34,15 +34,22 @@ axyb_status axyb_poses_parse(const char *text, size_t len, const axyb_robot_mode
 void axyb_pose_set_free(axyb_pose_set *set);
 
 /* Parses a robot model file (INI, see tools/solve/README or --help of axyb-solve). */
-axyb_status axyb_model_parse(const char *text, size_t len, axyb_robot_model *out,
-                             axyb_error *err);
-
+axyb_status axyb_model_parse(const char *text, size_t len, axyb_robot_model *out, axyb_error *err);
 
 /* The calibration JSON: method, pairs, X, Y, tool_in_flange and base_in_world (each with matrix,
  * quaternion, translation and, when known, std), residuals, diagnostics, and for refined results
  * covariance, std and noise. residuals may be NULL. Returns a malloc'd NUL-terminated string
  * (the caller frees it) or NULL when out of memory. */
 char *axyb_calibration_json(const axyb_result *result, const axyb_residual *residuals, size_t m);
+/* The same, with each residuals.per_pair entry also giving the input line lines[i] (lines may be
+ * NULL: then it is axyb_calibration_json). */
+char *axyb_calibration_json_lines(const axyb_result *result, const axyb_residual *residuals,
+                                  size_t m, const int *lines);
+/* What axyb-solve prints when the solve fails: {"status": axyb_status_name(status), "error":
+ * message, "pairs": m, "diagnostics": {...}} (diagnostics omitted when diag is NULL). Same
+ * ownership as axyb_calibration_json. */
+char *axyb_failure_json(axyb_status status, const char *message, size_t m,
+                        const axyb_diagnostics *diag);
 
 /* Reads tool_in_flange.matrix and base_in_world.matrix back from such a JSON (the shape of
  * calibration.json, also the --truth files of the simulators). */

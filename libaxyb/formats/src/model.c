@@ -1,0 +1,320 @@
+/* Robot model files: INI parsed by inih.
+ *
+ *   [robot]
+ *   name = puma560                ; optional, up to 31 characters
+ *   convention = standard         ; standard | modified DH (see axyb/fk.h)
+ *   joints = 6                    ; optional; must match the [jointN] sections
+ *
+ *   [joint1]                      ; joint1 .. jointN, N <= 16, no gaps
+ *   type = revolute               ; revolute (default) | prismatic
+ *   theta_rad = 1.5707963267948966 ; or theta_deg = 90 (exactly one of the two)
+ *   d = 0                         ; length, the unit of the pose files
+ *   a = 0
+ *   alpha_rad = -1.5707963267948966 ; or alpha_deg = -90
+ *
+ * For a revolute joint theta is the offset added to q; for a prismatic one d is. Every joint
+ * needs theta, d, a and alpha: a forgotten key is an error, not a silent zero.
+ *
+ * inih is driven through ini_parse_stream with a reader over the in-memory text (ini_parse_string
+ * does the same with its own reader) so that the handler knows the line it is on: this build of
+ * inih has INI_HANDLER_LINENO off. */
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <ini.h>
+
+#include "axyb/formats.h"
+#include "common.h"
+
+enum {
+    HAVE_TYPE = 1u << 0,
+    HAVE_THETA = 1u << 1,
+    HAVE_D = 1u << 2,
+    HAVE_A = 1u << 3,
+    HAVE_ALPHA = 1u << 4,
+    HAVE_NAME = 1u << 5,
+    HAVE_CONVENTION = 1u << 6,
+    HAVE_JOINTS = 1u << 7
+};
+
+typedef struct model_ctx {
+    /* reader */
+    const char *p, *end;
+    int line;
+    int bad_line; /* line too long or with a NUL byte: reported as such */
+    const char *bad_what;
+    /* sections seen (header lines), [0] = [robot] */
+    int sec_line[AXYB_MAX_JOINTS + 1];
+    unsigned have[AXYB_MAX_JOINTS + 1];
+    int joints_key;
+    /* first error from the handler */
+    int err_line;
+    char msg[200];
+    axyb_robot_model *m;
+} model_ctx;
+
+/* Section name -> 0 for robot, 1..16 for joint1..joint16, -1 otherwise. */
+static int section_id(const char *s, size_t n)
+{
+    if (n == 5 && memcmp(s, "robot", 5) == 0)
+        return 0;
+    if (n < 6 || n > 7 || memcmp(s, "joint", 5) != 0 || s[5] < '1' || s[5] > '9')
+        return -1;
+    int j = s[5] - '0';
+    if (n == 7) {
+        if (s[6] < '0' || s[6] > '9')
+            return -1;
+        j = j * 10 + (s[6] - '0');
+    }
+    return j <= AXYB_MAX_JOINTS ? j : -1;
+}
+
+/* fgets-like reader over the text. Counts lines and notes section header lines. */
+static char *model_reader(char *str, int num, void *stream)
+{
+    model_ctx *c = stream;
+    if (c->p >= c->end || c->bad_line)
+        return NULL;
+    const char *nl = memchr(c->p, '\n', (size_t)(c->end - c->p));
+    size_t n = (size_t)((nl ? nl + 1 : c->end) - c->p);
+    c->line++;
+    if (n + 1 > (size_t)num) {
+        /* inih would silently split the line in two. */
+        c->bad_line = c->line;
+        c->bad_what = "line too long";
+        return NULL;
+    }
+    if (memchr(c->p, '\0', n) != NULL) {
+        c->bad_line = c->line;
+        c->bad_what = "NUL byte in the line: not a text file";
+        return NULL;
+    }
+    memcpy(str, c->p, n);
+    str[n] = '\0';
+    c->p += n;
+    const char *s = str;
+    size_t len = n;
+    axyb_fmt_trim(&s, &len);
+    while (len > 0 && s[len - 1] == '\n')
+        --len;
+    if (len >= 2 && s[0] == '[') {
+        const char *close = memchr(s, ']', len);
+        if (close != NULL) {
+            const char *name = s + 1;
+            size_t nn = (size_t)(close - name);
+            axyb_fmt_trim(&name, &nn);
+            int id = section_id(name, nn);
+            if (id >= 0 && c->sec_line[id] == 0)
+                c->sec_line[id] = c->line;
+        }
+    }
+    return str;
+}
+
+static int fail(model_ctx *c, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static int fail(model_ctx *c, const char *fmt, ...)
+{
+    if (c->err_line == 0) {
+        c->err_line = c->line;
+        va_list ap;
+        va_start(ap, fmt);
+        vsnprintf(c->msg, sizeof c->msg, fmt, ap);
+        va_end(ap);
+    }
+    return 0;
+}
+
+static int number(model_ctx *c, const char *section, const char *name, const char *value,
+                  double *out)
+{
+    const char *s = value;
+    size_t n = strlen(value);
+    axyb_fmt_trim(&s, &n);
+    const char *why = axyb_fmt_parse_double(s, n, out);
+    if (why != NULL)
+        return fail(c, "[%.20s] %.20s: '%.40s' %s", section, name, value, why);
+    return 1;
+}
+
+static int once(model_ctx *c, int id, unsigned bit, const char *section, const char *what)
+{
+    if (c->have[id] & bit)
+        return fail(c, "[%.20s] %s given twice", section, what);
+    c->have[id] |= bit;
+    return 1;
+}
+
+static int robot_key(model_ctx *c, const char *name, const char *value)
+{
+    if (strcmp(name, "name") == 0) {
+        if (!once(c, 0, HAVE_NAME, "robot", "name"))
+            return 0;
+        size_t n = strlen(value);
+        if (n == 0 || n >= sizeof c->m->name)
+            return fail(c, "[robot] name must be 1 to %zu characters", sizeof c->m->name - 1);
+        memcpy(c->m->name, value, n + 1);
+        return 1;
+    }
+    if (strcmp(name, "convention") == 0) {
+        if (!once(c, 0, HAVE_CONVENTION, "robot", "convention"))
+            return 0;
+        if (strcmp(value, "standard") == 0)
+            c->m->convention = AXYB_DH_STANDARD;
+        else if (strcmp(value, "modified") == 0)
+            c->m->convention = AXYB_DH_MODIFIED;
+        else
+            return fail(c, "[robot] convention '%.40s' must be 'standard' or 'modified'", value);
+        return 1;
+    }
+    if (strcmp(name, "joints") == 0) {
+        if (!once(c, 0, HAVE_JOINTS, "robot", "joints"))
+            return 0;
+        double v;
+        if (!number(c, "robot", name, value, &v))
+            return 0;
+        if (v != floor(v) || v < 1 || v > AXYB_MAX_JOINTS)
+            return fail(c, "[robot] joints = %.40s must be an integer 1..%d", value,
+                        AXYB_MAX_JOINTS);
+        c->joints_key = (int)v;
+        return 1;
+    }
+    return fail(c, "[robot] unknown key '%.40s' (known: name, convention, joints)", name);
+}
+
+static int joint_key(model_ctx *c, int j, const char *section, const char *name, const char *value)
+{
+    axyb_dh_link *l = &c->m->link[j - 1];
+    if (strcmp(name, "type") == 0) {
+        if (!once(c, j, HAVE_TYPE, section, "type"))
+            return 0;
+        if (strcmp(value, "revolute") == 0)
+            l->type = AXYB_JOINT_REVOLUTE;
+        else if (strcmp(value, "prismatic") == 0)
+            l->type = AXYB_JOINT_PRISMATIC;
+        else
+            return fail(c, "[%s] type '%.40s' must be 'revolute' or 'prismatic'", section, value);
+        return 1;
+    }
+    double v;
+    int deg;
+    if ((deg = strcmp(name, "theta_deg") == 0) || strcmp(name, "theta_rad") == 0) {
+        if (!once(c, j, HAVE_THETA, section, "theta (theta_rad or theta_deg)") ||
+            !number(c, section, name, value, &v))
+            return 0;
+        l->theta = deg ? v * (M_PI / 180.0) : v;
+        return 1;
+    }
+    if ((deg = strcmp(name, "alpha_deg") == 0) || strcmp(name, "alpha_rad") == 0) {
+        if (!once(c, j, HAVE_ALPHA, section, "alpha (alpha_rad or alpha_deg)") ||
+            !number(c, section, name, value, &v))
+            return 0;
+        l->alpha = deg ? v * (M_PI / 180.0) : v;
+        return 1;
+    }
+    if (strcmp(name, "d") == 0) {
+        if (!once(c, j, HAVE_D, section, "d") || !number(c, section, name, value, &v))
+            return 0;
+        l->d = v;
+        return 1;
+    }
+    if (strcmp(name, "a") == 0) {
+        if (!once(c, j, HAVE_A, section, "a") || !number(c, section, name, value, &v))
+            return 0;
+        l->a = v;
+        return 1;
+    }
+    if (strcmp(name, "theta") == 0 || strcmp(name, "alpha") == 0)
+        return fail(c, "[%s] '%s' needs its unit: %s_rad or %s_deg", section, name, name, name);
+    return fail(c,
+                "[%s] unknown key '%.40s' (known: type, theta_rad, theta_deg, d, a, alpha_rad, "
+                "alpha_deg)",
+                section, name);
+}
+
+static int model_handler(void *user, const char *section, const char *name, const char *value)
+{
+    model_ctx *c = user;
+    int id = section_id(section, strlen(section));
+    if (id < 0) {
+        if (section[0] == '\0')
+            return fail(c, "key '%.40s' outside a section: start with [robot]", name);
+        return fail(c, "unknown section [%.40s] (known: [robot], [joint1] .. [joint%d])", section,
+                    AXYB_MAX_JOINTS);
+    }
+    return id == 0 ? robot_key(c, name, value) : joint_key(c, id, section, name, value);
+}
+
+axyb_status axyb_model_parse(const char *text, size_t len, axyb_robot_model *out, axyb_error *err)
+{
+    axyb_fmt_clear(err);
+    if (out == NULL || (text == NULL && len > 0))
+        return axyb_fmt_error(err, AXYB_EINVAL, 0, -1, "axyb_model_parse: NULL argument");
+    axyb_robot_model m;
+    memset(&m, 0, sizeof m);
+    snprintf(m.name, sizeof m.name, "unnamed");
+    model_ctx c;
+    memset(&c, 0, sizeof c);
+    c.p = text;
+    c.end = text + len;
+    c.m = &m;
+    int rc = ini_parse_stream(model_reader, &c, model_handler, &c);
+    if (rc == -2)
+        return axyb_fmt_error(err, AXYB_ENOMEM, 0, -1, "out of memory");
+    /* The earliest problem wins: a bad line stops the reader, the handler's or inih's own
+     * errors (a line that is neither [section] nor key = value) are reported by line. */
+    int first = c.bad_line;
+    const char *what = c.bad_what;
+    if (c.err_line > 0 && (first == 0 || c.err_line < first)) {
+        first = c.err_line;
+        what = c.msg;
+    }
+    if (rc > 0 && (first == 0 || rc < first)) {
+        first = rc;
+        what = "expected '[section]' or 'key = value'";
+    }
+    if (first > 0)
+        return axyb_fmt_error(err, AXYB_EPARSE, first, -1, "%s", what);
+
+    if (c.sec_line[0] == 0)
+        return axyb_fmt_error(err, AXYB_EPARSE, 0, -1, "no [robot] section");
+    if (!(c.have[0] & HAVE_CONVENTION))
+        return axyb_fmt_error(err, AXYB_EPARSE, c.sec_line[0], -1,
+                              "[robot] needs convention = standard or modified");
+    int n = 0;
+    for (int j = 1; j <= AXYB_MAX_JOINTS; ++j)
+        if (c.sec_line[j] > 0)
+            n = j;
+    if (n == 0)
+        return axyb_fmt_error(err, AXYB_EPARSE, 0, -1, "no [joint1] section");
+    static const struct {
+        unsigned bit;
+        const char *key;
+    } required[] = {{HAVE_THETA, "theta_rad (or theta_deg)"},
+                    {HAVE_D, "d"},
+                    {HAVE_A, "a"},
+                    {HAVE_ALPHA, "alpha_rad (or alpha_deg)"}};
+    for (int j = 1; j <= n; ++j) {
+        if (c.sec_line[j] == 0)
+            return axyb_fmt_error(err, AXYB_EPARSE, c.sec_line[n], j - 1,
+                                  "[joint%d] is missing: joints must be joint1..joint%d without "
+                                  "gaps",
+                                  j, n);
+        for (size_t k = 0; k < sizeof required / sizeof required[0]; ++k)
+            if (!(c.have[j] & required[k].bit))
+                return axyb_fmt_error(err, AXYB_EPARSE, c.sec_line[j], j - 1,
+                                      "[joint%d] is missing key %s", j, required[k].key);
+    }
+    if (c.joints_key > 0 && c.joints_key != n)
+        return axyb_fmt_error(err, AXYB_EPARSE, c.sec_line[0], -1,
+                              "[robot] joints = %d but the file has joint1..joint%d", c.joints_key,
+                              n);
+    m.joints = n;
+    axyb_error e;
+    if (axyb_model_validate(&m, &e) != AXYB_OK)
+        return axyb_fmt_error(err, AXYB_EPARSE, 0, e.index, "%.240s", e.message);
+    *out = m;
+    return AXYB_OK;
+}

@@ -1,0 +1,576 @@
+/* axyb-solve driven as a user drives it: the real binary, spawned with posix_spawn on temporary
+ * files, exit codes, FILE:LINE messages on stderr, and the JSON on stdout checked against the
+ * example cell's truth (PUMA 560 of Table I, BASE/TOOL of eq. 41).
+ *
+ * argv[1] selects a group: "linear" (default: usage, errors, the linear methods) or "refined"
+ * (auto/ml with covariance, issue 3), registered as two CTest tests. */
+#include <errno.h>
+#include <fcntl.h>
+#include <math.h>
+#include <setjmp.h>
+#include <spawn.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmocka.h>
+#include <jansson.h>
+
+#include "axyb/axyb.h"
+#include "axyb/formats.h"
+
+extern char **environ;
+
+#define EXAMPLES AXYB_SOURCE_DIR "/tools/solve/examples/"
+
+typedef struct run_result {
+    int status; /* exit code, or -1 if killed */
+    char *out;
+    char *err;
+} run_result;
+
+typedef struct cli_fixture {
+    char dir[64];
+    axyb_transform tool, base; /* truth: TOOL = tool_in_flange, BASE = base_in_world */
+} cli_fixture;
+
+static char *slurp(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    assert_non_null(f);
+    fseek(f, 0, SEEK_END);
+    long n = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    char *buf = malloc((size_t)n + 1);
+    assert_non_null(buf);
+    assert_int_equal(fread(buf, 1, (size_t)n, f), (size_t)n);
+    buf[n] = '\0';
+    fclose(f);
+    return buf;
+}
+
+static void write_file(const char *path, const char *text)
+{
+    FILE *f = fopen(path, "wb");
+    assert_non_null(f);
+    assert_int_equal(fwrite(text, 1, strlen(text), f), strlen(text));
+    assert_int_equal(fclose(f), 0);
+}
+
+/* Runs axyb-solve with the given arguments (NULL-terminated), stdin from stdin_path or
+ * /dev/null. */
+static run_result run_solve(const cli_fixture *fx, const char *stdin_path, ...)
+{
+    const char *argv[16] = {AXYB_SOLVE_BIN};
+    int argc = 1;
+    va_list ap;
+    va_start(ap, stdin_path);
+    const char *a;
+    while ((a = va_arg(ap, const char *)) != NULL && argc < 15)
+        argv[argc++] = a;
+    va_end(ap);
+    argv[argc] = NULL;
+
+    char out_path[128], err_path[128];
+    snprintf(out_path, sizeof out_path, "%s/stdout", fx->dir);
+    snprintf(err_path, sizeof err_path, "%s/stderr", fx->dir);
+    posix_spawn_file_actions_t fa;
+    assert_int_equal(posix_spawn_file_actions_init(&fa), 0);
+    posix_spawn_file_actions_addopen(&fa, 0, stdin_path ? stdin_path : "/dev/null", O_RDONLY, 0);
+    posix_spawn_file_actions_addopen(&fa, 1, out_path, O_WRONLY | O_CREAT | O_TRUNC, 0600);
+    posix_spawn_file_actions_addopen(&fa, 2, err_path, O_WRONLY | O_CREAT | O_TRUNC, 0600);
+    pid_t pid;
+    int rc = posix_spawn(&pid, AXYB_SOLVE_BIN, &fa, NULL, (char *const *)argv, environ);
+    posix_spawn_file_actions_destroy(&fa);
+    assert_int_equal(rc, 0);
+    int ws;
+    assert_int_equal(waitpid(pid, &ws, 0), pid);
+    run_result r = {WIFEXITED(ws) ? WEXITSTATUS(ws) : -1, slurp(out_path), slurp(err_path)};
+    return r;
+}
+
+static void run_free(run_result *r)
+{
+    free(r->out);
+    free(r->err);
+}
+
+static void expect_status(const run_result *r, int status)
+{
+    if (r->status != status)
+        print_error("exit %d, wanted %d\nstdout:\n%.2000s\nstderr:\n%s\n", r->status, status,
+                    r->out, r->err);
+    assert_int_equal(r->status, status);
+}
+
+static int setup(void **state)
+{
+    cli_fixture *fx = calloc(1, sizeof *fx);
+    if (fx == NULL)
+        return -1;
+    snprintf(fx->dir, sizeof fx->dir, "/tmp/axyb-test-cli-XXXXXX");
+    if (mkdtemp(fx->dir) == NULL)
+        return -1;
+    char *truth = slurp(EXAMPLES "puma-truth.json");
+    axyb_error err;
+    int ok = axyb_calibration_parse(truth, strlen(truth), &fx->tool, &fx->base, &err) == AXYB_OK;
+    free(truth);
+    *state = fx;
+    return ok ? 0 : -1;
+}
+
+static int teardown(void **state)
+{
+    cli_fixture *fx = *state;
+    static const char *const names[] = {"stdout", "stderr", "in.csv", "in.json", "model.ini"};
+    for (size_t i = 0; i < sizeof names / sizeof names[0]; ++i) {
+        char p[128];
+        snprintf(p, sizeof p, "%s/%s", fx->dir, names[i]);
+        unlink(p);
+    }
+    rmdir(fx->dir);
+    free(fx);
+    return 0;
+}
+
+static const char *tmp_path(const cli_fixture *fx, const char *name)
+{
+    static char buf[4][128];
+    static int k;
+    char *p = buf[k++ % 4];
+    snprintf(p, 128, "%s/%s", fx->dir, name);
+    return p;
+}
+
+/* ---- JSON helpers ------------------------------------------------------------------------ */
+
+static const json_t *get(const json_t *root, const char *path)
+{
+    char buf[128];
+    snprintf(buf, sizeof buf, "%s", path);
+    const json_t *cur = root;
+    for (char *tok = strtok(buf, "."); tok != NULL && cur != NULL; tok = strtok(NULL, "."))
+        cur =
+            json_is_array(cur) ? json_array_get(cur, (size_t)atoi(tok)) : json_object_get(cur, tok);
+    if (cur == NULL)
+        print_error("missing key %s\n", path);
+    assert_non_null(cur);
+    return cur;
+}
+
+static void get_matrix(const json_t *root, const char *path, axyb_transform *out)
+{
+    const json_t *m = get(root, path);
+    assert_int_equal(json_array_size(m), 4);
+    double v[16];
+    for (size_t r = 0; r < 4; ++r) {
+        const json_t *row = json_array_get(m, r);
+        assert_int_equal(json_array_size(row), 4);
+        for (size_t c = 0; c < 4; ++c) {
+            assert_true(json_is_number(json_array_get(row, c)));
+            v[4 * r + c] = json_number_value(json_array_get(row, c));
+        }
+    }
+    axyb_error err;
+    assert_int_equal(axyb_transform_from_matrix4(v, 1e-9, out, &err), AXYB_OK);
+}
+
+/* Largest rotation entry difference and largest translation difference. */
+static void transform_diff(const axyb_transform *a, const axyb_transform *b, double *drot,
+                           double *dpos)
+{
+    *drot = 0;
+    *dpos = 0;
+    for (int i = 0; i < 9; ++i)
+        *drot = fmax(*drot, fabs(a->R[i] - b->R[i]));
+    for (int i = 0; i < 3; ++i)
+        *dpos = fmax(*dpos, fabs(a->t[i] - b->t[i]));
+}
+
+/* X, Y, tool_in_flange, base_in_world against the truth: rotation entries within rot_tol,
+ * translations within pos_tol (mm; the cell's translations are up to ~1000 mm). */
+static json_t *check_solution(const cli_fixture *fx, const run_result *r, double rot_tol,
+                              double pos_tol)
+{
+    json_error_t jerr;
+    json_t *root = json_loads(r->out, 0, &jerr);
+    if (root == NULL)
+        print_error("stdout is not JSON (%s at line %d):\n%.2000s\n", jerr.text, jerr.line, r->out);
+    assert_non_null(root);
+    axyb_transform X, Y, tool, base, xinv, ident;
+    get_matrix(root, "X", &X);
+    get_matrix(root, "Y", &Y);
+    get_matrix(root, "tool_in_flange.matrix", &tool);
+    get_matrix(root, "base_in_world.matrix", &base);
+    double dr, dp;
+    transform_diff(&tool, &fx->tool, &dr, &dp);
+    if (dr > rot_tol || dp > pos_tol)
+        print_error("tool_in_flange off the truth by %.3g (rotation) %.3g (position)\n", dr, dp);
+    assert_true(dr <= rot_tol && dp <= pos_tol);
+    transform_diff(&base, &fx->base, &dr, &dp);
+    if (dr > rot_tol || dp > pos_tol)
+        print_error("base_in_world off the truth by %.3g (rotation) %.3g (position)\n", dr, dp);
+    assert_true(dr <= rot_tol && dp <= pos_tol);
+    /* tool_in_flange = X^-1, base_in_world = Y, exactly as printed. */
+    axyb_transform_compose(&X, &tool, &ident);
+    axyb_transform id;
+    axyb_transform_identity(&id);
+    transform_diff(&ident, &id, &dr, &dp);
+    assert_true(dr <= 1e-12 && dp <= 1e-9);
+    axyb_transform_inverse(&fx->tool, &xinv);
+    transform_diff(&X, &xinv, &dr, &dp);
+    assert_true(dr <= rot_tol && dp <= pos_tol);
+    transform_diff(&Y, &base, &dr, &dp);
+    assert_true(dr == 0 && dp == 0);
+    /* Quaternion (w, x, y, z) and translation agree with the matrix. */
+    const char *frames[2] = {"tool_in_flange", "base_in_world"};
+    const axyb_transform *mats[2] = {&tool, &base};
+    for (int k = 0; k < 2; ++k) {
+        char p[64];
+        snprintf(p, sizeof p, "%s.quaternion", frames[k]);
+        const json_t *q = get(root, p);
+        assert_int_equal(json_array_size(q), 4);
+        axyb_quat qq = {
+            json_number_value(json_array_get(q, 0)), json_number_value(json_array_get(q, 1)),
+            json_number_value(json_array_get(q, 2)), json_number_value(json_array_get(q, 3))};
+        double R[9];
+        axyb_quat_to_matrix(&qq, R);
+        for (int i = 0; i < 9; ++i)
+            assert_true(fabs(R[i] - mats[k]->R[i]) < 1e-12);
+        snprintf(p, sizeof p, "%s.translation", frames[k]);
+        const json_t *t = get(root, p);
+        for (size_t i = 0; i < 3; ++i)
+            assert_true(json_number_value(json_array_get(t, i)) == mats[k]->t[i]);
+    }
+    /* The keys issue 2 names. */
+    assert_true(json_is_string(get(root, "method")));
+    assert_true(json_is_integer(get(root, "pairs")));
+    assert_true(json_is_number(get(root, "residuals.rms_position")));
+    assert_true(json_is_number(get(root, "residuals.rms_rotation_deg")));
+    const json_t *pp = get(root, "residuals.per_pair");
+    assert_int_equal(json_array_size(pp), (size_t)json_integer_value(get(root, "pairs")));
+    assert_true(json_is_number(get(root, "residuals.per_pair.0.position")));
+    assert_true(json_is_number(get(root, "residuals.per_pair.0.rotation_deg")));
+    assert_true(json_is_boolean(get(root, "residuals.per_pair.0.outlier")));
+    assert_true(json_is_integer(get(root, "residuals.per_pair.0.line")));
+    assert_true(json_is_object(get(root, "diagnostics")));
+    assert_true(json_is_array(get(root, "diagnostics.degenerate")));
+    assert_true(json_is_string(get(root, "diagnostics.summary")));
+    return root;
+}
+
+/* ---- usage ------------------------------------------------------------------------------- */
+
+static void help_and_usage(void **state)
+{
+    cli_fixture *fx = *state;
+    run_result r = run_solve(fx, NULL, "--help", NULL);
+    expect_status(&r, 0);
+    assert_non_null(strstr(r.out, "T_world_tool"));
+    assert_non_null(strstr(r.out, "T_base_flange"));
+    assert_non_null(strstr(r.out, "tool_in_flange"));
+    assert_non_null(strstr(r.out, "Exit status"));
+    assert_non_null(strstr(r.out, "no quoting"));
+    run_free(&r);
+
+    static const char *const bad[][3] = {
+        {NULL},
+        {"--method", "fastest", EXAMPLES "puma-exact.csv"},
+        {"--robust", "maybe", EXAMPLES "puma-exact.csv"},
+        {"--sigma-rot", "-1", EXAMPLES "puma-exact.csv"},
+        {"--sigma-pos", "abc", EXAMPLES "puma-exact.csv"},
+        {"--tol", "0", EXAMPLES "puma-exact.csv"},
+        {"--frobnicate", EXAMPLES "puma-exact.csv"},
+        {EXAMPLES "puma-exact.csv", EXAMPLES "puma-exact.csv"},
+        {"--method"},
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; ++i) {
+        r = run_solve(fx, NULL, bad[i][0], bad[i][1], bad[i][2], NULL);
+        expect_status(&r, 64);
+        assert_non_null(strstr(r.err, "axyb-solve: "));
+        assert_non_null(strstr(r.err, "--help"));
+        assert_string_equal(r.out, "");
+        run_free(&r);
+    }
+}
+
+/* ---- malformed input: exit 2, FILE:LINE: what --------------------------------------------- */
+
+#define HDR "a_tx,a_ty,a_tz,a_qw,a_qx,a_qy,a_qz,b_tx,b_ty,b_tz,b_qw,b_qx,b_qy,b_qz\n"
+#define ROW "1,2,3,1,0,0,0,4,5,6,1,0,0,0\n"
+
+static void expect_input_error(const cli_fixture *fx, const char *text, int line, const char *want)
+{
+    const char *path = tmp_path(fx, "in.csv");
+    write_file(path, text);
+    run_result r = run_solve(fx, NULL, "--method", "zhuang", path, NULL);
+    expect_status(&r, 2);
+    char prefix[256];
+    snprintf(prefix, sizeof prefix, "%s:%d: ", path, line);
+    if (strncmp(r.err, prefix, strlen(prefix)) != 0 || strstr(r.err, want) == NULL)
+        print_error("stderr '%s', wanted '%s%s'\n", r.err, prefix, want);
+    assert_true(strncmp(r.err, prefix, strlen(prefix)) == 0);
+    assert_non_null(strstr(r.err, want));
+    assert_string_equal(r.out, "");
+    run_free(&r);
+}
+
+static void malformed_input(void **state)
+{
+    cli_fixture *fx = *state;
+    expect_input_error(fx, HDR ROW "1,2,3,1,0,0,0,nan,5,6,1,0,0,0\n", 3,
+                       "column 'b_tx' (field 8): 'nan' is NaN");
+    expect_input_error(fx, HDR ROW "1,2,3,1,0,0,0,4,5,6,1,0,0,inf\n", 3, "'inf' is infinite");
+    expect_input_error(fx, HDR ROW ROW "1,2,3,1,0,0,0,4,5,6,1,0\n", 4,
+                       "short row: 12 fields, the header has 14");
+    expect_input_error(fx,
+                       "# poses\n\na_tx,a_ty,a_tz,a_qw,a_qx,a_qy,a_qz,b_tx,b_ty,b_tz,b_qw,"
+                       "b_qx,b_qy,b_qz,temperature\n",
+                       3, "unknown column 'temperature'");
+    expect_input_error(fx, HDR ROW "1,2,3,0.9,0.1,0,0,4,5,6,1,0,0,0\n", 3,
+                       "a quaternion (a_qw,a_qx,a_qy,a_qz) is not a unit quaternion: |q| = "
+                       "0.905538514");
+    expect_input_error(fx, "[\n [[[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]],\n  [[1,0,0,0]]]\n]\n",
+                       2, "pair 0: B must be a 4x4 matrix");
+    expect_input_error(fx, "[\n [[[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]\n  [[1,0,0,0]]]\n]\n", 3,
+                       "invalid JSON");
+    expect_input_error(fx,
+                       "[[[[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]],\n"
+                       "  [[1,0,0,0],[0,1,0.2,0],[0,0,1,0],[0,0,0,1]]]]\n",
+                       1, "pair 0: B rotation: rotation is not orthonormal");
+    expect_input_error(fx, "a_tx,a_ty,a_tz,a_qw,a_qx,a_qy,a_qz,q1,q2,q3\n", 1,
+                       "joint angle columns q1..q3 need a robot model");
+
+    /* Line 0: the text as a whole; printed as FILE: message. */
+    const char *path = tmp_path(fx, "in.csv");
+    write_file(path, "# nothing here\n");
+    run_result r = run_solve(fx, NULL, path, NULL);
+    expect_status(&r, 2);
+    char want[256];
+    snprintf(want, sizeof want, "%s: no header line", path);
+    assert_non_null(strstr(r.err, want));
+    run_free(&r);
+
+    /* Unreadable file. */
+    r = run_solve(fx, NULL, tmp_path(fx, "does-not-exist.csv"), NULL);
+    expect_status(&r, 2);
+    assert_non_null(strstr(r.err, "does-not-exist.csv: cannot read: No such file or directory"));
+    run_free(&r);
+
+    /* A directory is unreadable as a file too. */
+    r = run_solve(fx, NULL, fx->dir, NULL);
+    expect_status(&r, 2);
+    assert_non_null(strstr(r.err, "cannot read"));
+    run_free(&r);
+
+    /* Standard input is named <stdin>. */
+    write_file(path, HDR "1,2,3\n");
+    r = run_solve(fx, path, "-", NULL);
+    expect_status(&r, 2);
+    assert_non_null(strstr(r.err, "<stdin>:2: short row: 3 fields, the header has 14"));
+    run_free(&r);
+}
+
+static void model_option(void **state)
+{
+    cli_fixture *fx = *state;
+    const char *model = tmp_path(fx, "model.ini");
+    write_file(model, "[robot]\nconvention = standard\n\n[joint1]\ntheta_rad = 0\nd = 0\n"
+                      "a = 1\nalpha = 0\n");
+    run_result r = run_solve(fx, NULL, "--model", model, EXAMPLES "puma-joints.csv", NULL);
+    expect_status(&r, 2);
+    char want[256];
+    snprintf(want, sizeof want, "%s:8: [joint1] 'alpha' needs its unit", model);
+    if (strstr(r.err, want) == NULL)
+        print_error("stderr '%s', wanted '%s'\n", r.err, want);
+    assert_non_null(strstr(r.err, want));
+    run_free(&r);
+
+    r = run_solve(fx, NULL, "--model", "kuka-kr6", EXAMPLES "puma-joints.csv", NULL);
+    expect_status(&r, 2);
+    assert_non_null(strstr(r.err, "--model kuka-kr6: not a built-in model (puma560)"));
+    run_free(&r);
+
+    /* A 1-joint model against a 6-joint file: the header line is named. */
+    write_file(model, "[robot]\nconvention = standard\n[joint1]\ntheta_rad = 0\nd = 0\n"
+                      "a = 1\nalpha_rad = 0\n");
+    r = run_solve(fx, NULL, "--model", model, EXAMPLES "puma-joints.csv", NULL);
+    expect_status(&r, 2);
+    assert_non_null(strstr(r.err, "puma-joints.csv:5: header: wrong joint count: the file has "
+                                  "q1..q6 but the robot model 'unnamed' has 1 joints"));
+    run_free(&r);
+}
+
+/* ---- solutions --------------------------------------------------------------------------- */
+
+static void exact_linear_methods(void **state)
+{
+    cli_fixture *fx = *state;
+    static const char *const methods[] = {"zhuang", "shah", "li"};
+    static const char *const files[] = {EXAMPLES "puma-exact.csv", EXAMPLES "puma-exact.json"};
+    for (size_t f = 0; f < 2; ++f)
+        for (size_t i = 0; i < 3; ++i) {
+            run_result r = run_solve(fx, NULL, "--method", methods[i], files[f], NULL);
+            expect_status(&r, 0);
+            json_t *root = check_solution(fx, &r, 1e-9, 1e-9 * 1000);
+            assert_string_equal(json_string_value(get(root, "method")), methods[i]);
+            assert_true(json_number_value(get(root, "residuals.rms_position")) < 1e-8);
+            assert_true(json_number_value(get(root, "residuals.rms_rotation_deg")) < 1e-8);
+            assert_int_equal(json_integer_value(get(root, "pairs")), f == 0 ? 12 : 8);
+            /* puma-exact.csv: 5 lines of comments and a blank line, header on line 6. */
+            if (f == 0)
+                assert_int_equal(json_integer_value(get(root, "residuals.per_pair.0.line")), 7);
+            json_decref(root);
+            run_free(&r);
+        }
+}
+
+static void joint_angles(void **state)
+{
+    cli_fixture *fx = *state;
+    /* B from the built-in model and from the shipped model file: the same answer. */
+    static const char *const models[] = {"puma560",
+                                         AXYB_SOURCE_DIR "/tools/solve/models/puma560.ini"};
+    for (size_t k = 0; k < 2; ++k) {
+        run_result r = run_solve(fx, NULL, "--method", "zhuang", "--model", models[k],
+                                 EXAMPLES "puma-joints.csv", NULL);
+        expect_status(&r, 0);
+        json_t *root = check_solution(fx, &r, 1e-9, 1e-9 * 1000);
+        json_decref(root);
+        run_free(&r);
+    }
+    /* --model with a b_ file: a note, and the file's B. */
+    run_result r = run_solve(fx, NULL, "--method", "shah", "--model", "puma560",
+                             EXAMPLES "puma-exact.csv", NULL);
+    expect_status(&r, 0);
+    assert_non_null(strstr(r.err, "note: --model ignored"));
+    json_decref(check_solution(fx, &r, 1e-9, 1e-6));
+    run_free(&r);
+}
+
+static void stdin_input(void **state)
+{
+    cli_fixture *fx = *state;
+    run_result r = run_solve(fx, EXAMPLES "puma-exact.json", "--method", "li", "-", NULL);
+    expect_status(&r, 0);
+    json_decref(check_solution(fx, &r, 1e-9, 1e-6));
+    run_free(&r);
+}
+
+static void noisy_example(void **state)
+{
+    cli_fixture *fx = *state;
+    /* Noise level 1 of Table II (0.01 deg, 0.1 mm uniform) over 30 poses: the linear methods
+     * land within a few hundredths of a degree and a few tenths of a mm of the truth
+     * (the paper's Figs. 2-3 put zhuang's errors at that level). */
+    static const char *const methods[] = {"zhuang", "shah", "li"};
+    for (size_t i = 0; i < 3; ++i) {
+        run_result r = run_solve(fx, NULL, "--method", methods[i], EXAMPLES "puma-noisy.csv", NULL);
+        expect_status(&r, 0);
+        json_t *root = check_solution(fx, &r, 1e-3, 2.0);
+        double rms = json_number_value(get(root, "residuals.rms_position"));
+        assert_true(rms > 0.01 && rms < 1.0);
+        json_decref(root);
+        run_free(&r);
+    }
+}
+
+static void degenerate_example(void **state)
+{
+    cli_fixture *fx = *state;
+    run_result r =
+        run_solve(fx, NULL, "--method", "zhuang", EXAMPLES "degenerate-one-axis.csv", NULL);
+    expect_status(&r, 3);
+    assert_non_null(strstr(r.err, "degenerate-one-axis.csv: degenerate data: "));
+    assert_non_null(strstr(r.err, "axis"));
+    json_error_t jerr;
+    json_t *root = json_loads(r.out, 0, &jerr);
+    assert_non_null(root);
+    assert_string_equal(json_string_value(get(root, "status")), "degenerate");
+    assert_int_equal(json_integer_value(get(root, "pairs")), 6);
+    const json_t *deg = get(root, "diagnostics.degenerate");
+    int same_axis = 0;
+    for (size_t i = 0; i < json_array_size(deg); ++i)
+        same_axis |= strcmp(json_string_value(json_array_get(deg, i)), "same_axis") == 0;
+    assert_true(same_axis);
+    assert_null(json_object_get(root, "X"));
+    json_decref(root);
+    run_free(&r);
+
+    /* Two pairs: too few (Thm 3.1). */
+    const char *path = tmp_path(fx, "in.csv");
+    char *text = slurp(EXAMPLES "puma-exact.csv");
+    /* Header on line 6, keep two data lines. */
+    char *p = text;
+    for (int line = 0; line < 8 && p != NULL; ++line)
+        p = strchr(p, '\n') ? strchr(p, '\n') + 1 : NULL;
+    assert_non_null(p);
+    *p = '\0';
+    write_file(path, text);
+    free(text);
+    r = run_solve(fx, NULL, "--method", "shah", path, NULL);
+    expect_status(&r, 3);
+    assert_non_null(strstr(r.out, "too_few_pairs"));
+    run_free(&r);
+}
+
+/* ---- refined (issue 3) ------------------------------------------------------------------- */
+
+static void refined_default(void **state)
+{
+    cli_fixture *fx = *state;
+    /* The default method is auto: refinement with covariance, std and noise in the output. */
+    run_result r = run_solve(fx, NULL, EXAMPLES "puma-noisy.csv", NULL);
+    expect_status(&r, 0);
+    json_t *root = check_solution(fx, &r, 1e-3, 2.0);
+    assert_true(json_is_string(get(root, "initial_method")));
+    const json_t *cov = get(root, "covariance");
+    assert_int_equal(json_array_size(cov), 12);
+    assert_int_equal(json_array_size(json_array_get(cov, 11)), 12);
+    assert_true(json_is_string(get(root, "covariance_convention")));
+    static const char *const keys[] = {
+        "std.tool_in_flange.rotation_deg", "std.tool_in_flange.translation",
+        "std.base_in_world.rotation_deg",  "std.base_in_world.translation",
+        "tool_in_flange.std.rotation_deg", "base_in_world.std.translation"};
+    for (size_t i = 0; i < sizeof keys / sizeof keys[0]; ++i) {
+        const json_t *a = get(root, keys[i]);
+        assert_int_equal(json_array_size(a), 3);
+        for (size_t k = 0; k < 3; ++k)
+            assert_true(json_number_value(json_array_get(a, k)) > 0);
+    }
+    /* Table II level 1 is uniform: sigma = 0.1 / sqrt(3) mm; the estimate is near it. */
+    double sp = json_number_value(get(root, "noise.sigma_pos"));
+    assert_true(sp > 0.02 && sp < 0.2);
+    assert_true(json_number_value(get(root, "noise.sigma_rot_deg")) > 0);
+    json_decref(root);
+    run_free(&r);
+
+    /* Given noise and robust off are accepted; ml on the exact data is exact. */
+    r = run_solve(fx, NULL, "--method", "ml", "--sigma-rot", "0.01", "--sigma-pos", "0.1",
+                  "--robust", "off", EXAMPLES "puma-exact.csv", NULL);
+    expect_status(&r, 0);
+    json_decref(check_solution(fx, &r, 1e-9, 1e-6));
+    run_free(&r);
+}
+
+int main(int argc, char **argv)
+{
+    const struct CMUnitTest linear[] = {
+        cmocka_unit_test(help_and_usage), cmocka_unit_test(malformed_input),
+        cmocka_unit_test(model_option),   cmocka_unit_test(exact_linear_methods),
+        cmocka_unit_test(joint_angles),   cmocka_unit_test(stdin_input),
+        cmocka_unit_test(noisy_example),  cmocka_unit_test(degenerate_example),
+    };
+    const struct CMUnitTest refined[] = {
+        cmocka_unit_test(refined_default),
+    };
+    if (argc > 1 && strcmp(argv[1], "refined") == 0)
+        return cmocka_run_group_tests_name("cli_refined", refined, setup, teardown);
+    return cmocka_run_group_tests_name("cli_linear", linear, setup, teardown);
+}

@@ -1,0 +1,353 @@
+/* axyb-solve: offline solver for A_i X = Y B_i. Reads a pose file, prints the calibration JSON.
+ * All parsing and formatting lives in axyb_formats, all math in libaxyb; this file reads
+ * files, maps options and statuses to the CLI's contract (exit codes, FILE:LINE messages). */
+#include <errno.h>
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "axyb/axyb.h"
+#include "axyb/formats.h"
+
+enum {
+    EXIT_OK = 0,
+    EXIT_FAIL = 1,       /* other failures: no convergence, out of memory, write error */
+    EXIT_INPUT = 2,      /* unreadable or malformed input */
+    EXIT_DEGENERATE = 3, /* the data cannot determine X and Y */
+    EXIT_USAGE = 64      /* EX_USAGE */
+};
+
+static const char help_text[] =
+    "Usage: axyb-solve [OPTIONS] FILE\n"
+    "Solve A_i X = Y B_i for the tool and base transforms of a robot cell (Zhuang, Roth,\n"
+    "Sudhakar 1994) from pose pairs, and print the calibration as JSON on stdout.\n"
+    "FILE is a pose file; '-' reads standard input.\n"
+    "\n"
+    "Frames (T_a_b maps frame-b coordinates into frame a; both sides of A X = Y B are\n"
+    "T_world_flange):\n"
+    "  A_i = T_world_tool   pose of the tool (tracker target) in the world (tracker) frame,\n"
+    "                       measured by the tracker\n"
+    "  B_i = T_base_flange  pose of the flange in the robot base frame, from forward kinematics\n"
+    "  X   = T_tool_flange = TOOL^-1   output keys \"X\", and \"tool_in_flange\" (= X^-1 = TOOL)\n"
+    "  Y   = T_world_base  = BASE      output keys \"Y\", and \"base_in_world\"  (= Y = BASE)\n"
+    "\n"
+    "Options:\n"
+    "  --method M        auto (default), ml, zhuang, shah or li. zhuang is the paper's linear\n"
+    "                    method; shah (Kronecker product, 2013) and li (dual quaternion /\n"
+    "                    Kronecker, 2010) are linear too; ml refines the best linear estimate\n"
+    "                    by maximum likelihood with covariance; auto is ml with data-estimated\n"
+    "                    noise and robust outlier rejection.\n"
+    "  --model MODEL     robot model for joint-angle files: a built-in name (puma560: Table I\n"
+    "                    of the paper, FLANGE row as joint 6) or an INI model file (below).\n"
+    "                    Ignored, with a note on stderr, when the file has b_ columns.\n"
+    "  --sigma-rot DEG   known rotation noise (1 sigma, degrees) of A; default: estimated\n"
+    "  --sigma-pos LEN   known position noise (1 sigma, length unit of the file) of A;\n"
+    "                    default: estimated\n"
+    "  --robust on|off   ml/auto: robust loss and gross-outlier rejection (default on)\n"
+    "  --tol TOL         validation tolerance for |q| - 1 and for orthonormality of rotation\n"
+    "                    matrices, max |R^T R - I| and |det R - 1| (default 1e-6). Quaternions\n"
+    "                    within it are normalised; rotations are never silently repaired.\n"
+    "  -h, --help        this text\n"
+    "\n"
+    "Pose file, CSV: a plain comma-separated file, no quoting (no field needs it). Lines\n"
+    "whose first non-blank character is '#' are comments; blank lines are skipped. The first\n"
+    "other line is the header; columns are found by name, in any order:\n"
+    "  a_tx,a_ty,a_tz,a_qw,a_qx,a_qy,a_qz   A: translation and unit quaternion (w,x,y,z)\n"
+    "  b_tx,b_ty,b_tz,b_qw,b_qx,b_qy,b_qz   B, the same\n"
+    "  or q1..qN instead of the b_ columns: joint values (rad for revolute joints, length\n"
+    "    for prismatic ones), N = the model's joint count; then B = FK(q) with --model\n"
+    "  sigma_pos, sigma_rot_rad or sigma_rot_deg (optional): that pair's noise of A\n"
+    "    (e.g. the tracker's own error estimate); 0 = the global value\n"
+    "  Any other column name is an error. Every row has exactly the header's fields, each\n"
+    "  a finite decimal number.\n"
+    "Pose file, JSON (first non-blank character '['): a list of [A, B] pairs, each matrix a\n"
+    "  4x4 row-major nested array:  [ [ [[r00,r01,r02,tx],[...],[...],[0,0,0,1]], B ], ... ]\n"
+    "  Rotation blocks must be orthonormal with det +1 within --tol.\n"
+    "Lengths may be in any unit (the paper uses mm); the output keeps it. Angles are radians\n"
+    "in every input file.\n"
+    "\n"
+    "Model file (INI):\n"
+    "  [robot]    name = NAME   convention = standard|modified   joints = N (optional)\n"
+    "  [jointK]   K = 1..N (N <= 16, no gaps): type = revolute|prismatic (default revolute),\n"
+    "             theta_rad (or theta_deg), d, a, alpha_rad (or alpha_deg) - all four required.\n"
+    "  Standard DH: Rz(theta) Tz(d) Tx(a) Rx(alpha); modified (Craig): Rx(alpha) Tx(a)\n"
+    "  Rz(theta) Tz(d). theta (revolute) or d (prismatic) is the offset added to q. Comments:\n"
+    "  lines starting with ';' or '#', or ' ; comment' after a value. Keys are not indented.\n"
+    "  Example: tools/solve/models/puma560.ini (the built-in puma560).\n"
+    "\n"
+    "Output JSON: method, pairs, X, Y (4x4 row-major), tool_in_flange and base_in_world\n"
+    "  (each: matrix, quaternion [w,x,y,z], translation, and std {rotation_deg, translation}\n"
+    "  when a covariance is known), residuals {rms_position, rms_rotation_deg, per_pair\n"
+    "  [{index, line, position, rotation_deg, outlier, reason}]}, diagnostics (uniqueness\n"
+    "  conditions of the paper's Thms 3.1-3.3, singular values, condition numbers); refined\n"
+    "  results add iterations, noise {sigma_rot_deg, sigma_pos}, std {tool_in_flange,\n"
+    "  base_in_world}, covariance (12x12) and covariance_convention. Residuals compare each\n"
+    "  measured A_i with Y B_i X^-1 in the tracker frame. Angles in the output are degrees\n"
+    "  and their keys end in _deg; the covariance is in radians (see covariance_convention).\n"
+    "\n"
+    "Exit status:\n"
+    "  0   success; the calibration JSON is on stdout\n"
+    "  1   other failure (e.g. refinement did not converge); stdout has\n"
+    "      {\"status\", \"error\", \"pairs\"}, stderr the reason\n"
+    "  2   unreadable or malformed input; stderr says FILE:LINE: what is wrong; stdout empty\n"
+    "  3   degenerate data: the poses cannot determine X and Y; stderr names the condition,\n"
+    "      stdout has {\"status\": \"degenerate\", \"error\", \"pairs\", \"diagnostics\"}\n"
+    "  64  usage error\n"
+    "\n"
+    "Examples (tools/solve/examples/, made by make-examples.py):\n"
+    "  axyb-solve --method zhuang puma-exact.csv\n"
+    "  axyb-solve puma-noisy.csv\n"
+    "  axyb-solve --model puma560 puma-joints.csv\n"
+    "  axyb-solve --method li puma-exact.json\n";
+
+static int usage_error(const char *fmt, const char *arg)
+{
+    fputs("axyb-solve: ", stderr);
+    fprintf(stderr, fmt, arg);
+    fputs(" (see axyb-solve --help)\n", stderr);
+    return EXIT_USAGE;
+}
+
+/* Reads a whole file ("-" = stdin) into a malloc'd buffer. Returns 0 or an errno value. */
+static int solve_read_file(const char *path, char **out, size_t *len)
+{
+    FILE *f = strcmp(path, "-") == 0 ? stdin : fopen(path, "rb");
+    if (f == NULL)
+        return errno;
+    size_t cap = 1 << 16, n = 0;
+    char *buf = malloc(cap);
+    int rc = 0;
+    while (buf != NULL) {
+        if (n == cap) {
+            char *nb = realloc(buf, cap * 2);
+            if (nb == NULL) {
+                free(buf);
+                buf = NULL;
+                break;
+            }
+            buf = nb;
+            cap *= 2;
+        }
+        size_t got = fread(buf + n, 1, cap - n, f);
+        n += got;
+        if (got == 0) {
+            if (ferror(f))
+                rc = errno ? errno : EIO;
+            break;
+        }
+    }
+    if (buf == NULL)
+        rc = ENOMEM;
+    if (f != stdin)
+        fclose(f);
+    if (rc != 0) {
+        free(buf);
+        return rc;
+    }
+    *out = buf;
+    *len = n;
+    return 0;
+}
+
+static void print_located(const char *name, const axyb_error *e)
+{
+    if (e->line > 0)
+        fprintf(stderr, "%s:%d: %s\n", name, e->line, e->message);
+    else
+        fprintf(stderr, "%s: %s\n", name, e->message);
+}
+
+/* Parses a finite number option; returns 0 on success. */
+static int solve_number(const char *s, double *out)
+{
+    char *end = NULL;
+    errno = 0;
+    double v = strtod(s, &end);
+    if (end == s || *end != '\0' || errno == ERANGE || !isfinite(v))
+        return -1;
+    *out = v;
+    return 0;
+}
+
+typedef struct solve_args {
+    const char *file;
+    const char *model;
+    axyb_options opt;
+} solve_args;
+
+/* Returns -1 to go on, else the exit status. */
+static int solve_parse_args(int argc, char **argv, solve_args *a)
+{
+    static const struct option longopts[] = {{"method", required_argument, NULL, 'm'},
+                                             {"model", required_argument, NULL, 'M'},
+                                             {"sigma-rot", required_argument, NULL, 'r'},
+                                             {"sigma-pos", required_argument, NULL, 'p'},
+                                             {"robust", required_argument, NULL, 'R'},
+                                             {"tol", required_argument, NULL, 't'},
+                                             {"help", no_argument, NULL, 'h'},
+                                             {NULL, 0, NULL, 0}};
+    axyb_options_default(&a->opt);
+    a->opt.method = AXYB_METHOD_AUTO;
+    a->model = NULL;
+    a->file = NULL;
+    int c;
+    double v;
+    opterr = 0;
+    while ((c = getopt_long(argc, argv, ":h", longopts, NULL)) != -1) {
+        switch (c) {
+        case 'm': {
+            axyb_error e;
+            if (axyb_method_from_name(optarg, &a->opt.method, &e) != AXYB_OK)
+                return usage_error("--method '%s': expected auto, ml, zhuang, shah or li", optarg);
+            break;
+        }
+        case 'M':
+            a->model = optarg;
+            break;
+        case 'r':
+            if (solve_number(optarg, &v) != 0 || v < 0)
+                return usage_error("--sigma-rot '%s': expected degrees >= 0", optarg);
+            a->opt.sigma_rot = v * (M_PI / 180.0);
+            break;
+        case 'p':
+            if (solve_number(optarg, &v) != 0 || v < 0)
+                return usage_error("--sigma-pos '%s': expected a length >= 0", optarg);
+            a->opt.sigma_pos = v;
+            break;
+        case 'R':
+            if (strcmp(optarg, "on") == 0)
+                a->opt.robust = 1;
+            else if (strcmp(optarg, "off") == 0)
+                a->opt.robust = 0;
+            else
+                return usage_error("--robust '%s': expected on or off", optarg);
+            break;
+        case 't':
+            if (solve_number(optarg, &v) != 0 || !(v > 0))
+                return usage_error("--tol '%s': expected a positive number", optarg);
+            a->opt.tol = v;
+            break;
+        case 'h':
+            fputs(help_text, stdout);
+            return EXIT_OK;
+        case ':':
+            return usage_error("%s needs an argument", argv[optind - 1]);
+        default:
+            return usage_error("unknown option '%s'", argv[optind - 1]);
+        }
+    }
+    if (optind != argc - 1)
+        return usage_error("%s", optind >= argc ? "expected one FILE" : "expected only one FILE");
+    a->file = argv[optind];
+    return -1;
+}
+
+/* Resolves --model: a built-in name first, else a model file. Returns -1 or an exit status. */
+static int solve_load_model(const char *arg, axyb_robot_model *model)
+{
+    axyb_error e;
+    if (axyb_model_builtin(arg, model, &e) == AXYB_OK)
+        return -1;
+    char *text = NULL;
+    size_t len = 0;
+    int rc = solve_read_file(arg, &text, &len);
+    if (rc != 0) {
+        fprintf(stderr,
+                "axyb-solve: --model %s: not a built-in model (puma560) and not a "
+                "readable file: %s\n",
+                arg, strerror(rc));
+        return EXIT_INPUT;
+    }
+    axyb_status st = axyb_model_parse(text, len, model, &e);
+    free(text);
+    if (st != AXYB_OK) {
+        print_located(arg, &e);
+        return st == AXYB_ENOMEM ? EXIT_FAIL : EXIT_INPUT;
+    }
+    return -1;
+}
+
+static int solve_print(const char *json)
+{
+    if (json == NULL) {
+        fputs("axyb-solve: out of memory formatting the JSON\n", stderr);
+        return EXIT_FAIL;
+    }
+    if (fputs(json, stdout) < 0 || fputc('\n', stdout) < 0 || fflush(stdout) != 0) {
+        fprintf(stderr, "axyb-solve: writing stdout: %s\n", strerror(errno));
+        return EXIT_FAIL;
+    }
+    return EXIT_OK;
+}
+
+static int solve_run(const solve_args *a)
+{
+    const char *name = strcmp(a->file, "-") == 0 ? "<stdin>" : a->file;
+    axyb_robot_model model;
+    if (a->model != NULL) {
+        int rc = solve_load_model(a->model, &model);
+        if (rc >= 0)
+            return rc;
+    }
+    char *text = NULL;
+    size_t len = 0;
+    int rc = solve_read_file(a->file, &text, &len);
+    if (rc != 0) {
+        fprintf(stderr, "%s: cannot read: %s\n", name, strerror(rc));
+        return EXIT_INPUT;
+    }
+    axyb_pose_set set;
+    axyb_error err;
+    axyb_status st = axyb_poses_parse(text, len, a->model ? &model : NULL, a->opt.tol, &set, &err);
+    free(text);
+    if (st != AXYB_OK) {
+        print_located(name, &err);
+        return st == AXYB_ENOMEM ? EXIT_FAIL : EXIT_INPUT;
+    }
+    if (a->model != NULL && !set.from_joints)
+        fprintf(stderr, "%s: note: --model ignored, B comes from the file's b_ columns\n", name);
+
+    axyb_residual *res = calloc(set.count, sizeof *res);
+    if (res == NULL) {
+        axyb_pose_set_free(&set);
+        fputs("axyb-solve: out of memory\n", stderr);
+        return EXIT_FAIL;
+    }
+    axyb_result result;
+    memset(&result, 0, sizeof result);
+    st = axyb_solve(set.pairs, set.count, &a->opt, &result, res, &err);
+    int exit_code;
+    if (st == AXYB_OK) {
+        char *json = axyb_calibration_json_lines(&result, res, set.count, set.lines);
+        exit_code = solve_print(json);
+        free(json);
+    } else if (st == AXYB_EINPUT && err.index >= 0 && (size_t)err.index < set.count) {
+        /* The solver's own validation names a pair: point at its line. */
+        err.line = set.lines[err.index];
+        print_located(name, &err);
+        exit_code = EXIT_INPUT;
+    } else {
+        int degenerate = st == AXYB_EDEGENERATE;
+        fprintf(stderr, "%s: %s%s\n", name, degenerate ? "degenerate data: " : "", err.message);
+        char *json =
+            axyb_failure_json(st, err.message, set.count, degenerate ? &result.diag : NULL);
+        exit_code = solve_print(json);
+        free(json);
+        if (exit_code == EXIT_OK)
+            exit_code = degenerate ? EXIT_DEGENERATE : EXIT_FAIL;
+    }
+    free(res);
+    axyb_pose_set_free(&set);
+    return exit_code;
+}
+
+int main(int argc, char **argv)
+{
+    solve_args args;
+    int rc = solve_parse_args(argc, argv, &args);
+    if (rc >= 0)
+        return rc;
+    return solve_run(&args);
+}
