@@ -11,3 +11,9 @@ axyb_add_test(NAME test_canopen_driver SOURCES test_canopen_driver.c
 axyb_add_test(NAME test_canopen_socket SOURCES test_canopen_socket.c
               LIBS axyb_drivers axyb_driver_canopen LABELS drivers TIMEOUT 30)
 set_tests_properties(test_canopen_socket PROPERTIES SKIP_RETURN_CODE 77)
+# End to end with the simulator process (needs the simulated cell library).
+if(TARGET axyb-sim-can)
+  axyb_add_test(NAME test_canopen_sim SOURCES test_canopen_sim.c
+                LIBS axyb_driver_canopen axyb_simcell LABELS drivers TIMEOUT 120)
+  add_dependencies(test_canopen_sim axyb-sim-can)
+endif()
