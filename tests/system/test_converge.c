@@ -220,7 +220,7 @@ static void test_converges(void **state)
     /* calibration.json agrees with what was published. */
     char json_path[700];
     snprintf(json_path, sizeof json_path, "%s/calibration.json", dir);
-    size_t len;
+    size_t len = 0;
     char *text = read_text(json_path, &len);
     assert_non_null(text);
     axyb_transform ftool, fbase;
