@@ -1,0 +1,4 @@
+# NDI driver tests: framer/parser unit tests, and the driver, axyb-sim-ndi and axyb-bridge on
+# real pseudo-terminals.
+axyb_add_test(NAME test_ndi_parse SOURCES test_ndi_parse.c LIBS axyb_driver_ndi LABELS drivers
+              TIMEOUT 60)
