@@ -62,6 +62,8 @@ def main():
         counts[channel] = counts.get(channel, 0) + 1
         if channel == "AXYB_CALIBRATION":
             m = axyb.calibration_t.decode(data)
+            # lcm-gen 1.3.1 decodes boolean arrays as a lazy map() under Python 3
+            m.outlier = list(m.outlier)
             if not (unit(m.tool_in_flange.orientation) and unit(m.base_in_world.orientation)):
                 failures.append(f"event {num}: calibration quaternion not unit")
             if not (len(m.residual_position) == len(m.residual_rotation) == len(m.outlier)
