@@ -17,3 +17,9 @@ if(TARGET axyb-sim-can)
                 LIBS axyb_driver_canopen axyb_simcell LABELS drivers TIMEOUT 120)
   add_dependencies(test_canopen_sim axyb-sim-can)
 endif()
+# axyb-bridge canopen (the bridge is generic over the driver table).
+if(TARGET axyb-sim-can AND TARGET axyb-bridge)
+  axyb_add_test(NAME test_canopen_bridge SOURCES test_canopen_bridge.c
+                LIBS axyb_simcell axyb_lcmtypes PkgConfig::JANSSON LABELS drivers TIMEOUT 120)
+  add_dependencies(test_canopen_bridge axyb-sim-can axyb-bridge)
+endif()
