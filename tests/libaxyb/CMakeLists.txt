@@ -1,0 +1,6 @@
+# libaxyb unit tests: one cmocka program per module.
+foreach(t transform fk check solve)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_${t}.c)
+    axyb_add_test(NAME test_libaxyb_${t} SOURCES test_${t}.c LIBS axyb LABELS libaxyb TIMEOUT 120)
+  endif()
+endforeach()

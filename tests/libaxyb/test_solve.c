@@ -1,0 +1,394 @@
+/* axyb_solve: noise-free exactness of every linear method (random poses, rotations at and near
+ * 180 deg for A_i and Y, quaternion signs that a naive choice gets wrong), the PUMA 560 of
+ * Table I with BASE/TOOL of eq. (41), input validation naming the pair, residuals, options. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+#include <cmocka.h>
+
+#include "testutil.h"
+
+static const axyb_method kLinear[] = {AXYB_METHOD_ZHUANG, AXYB_METHOD_SHAH, AXYB_METHOD_LI};
+
+/* Solves with `method` and asserts X, Y within 1e-9 (rotation angle, rad; translation relative to
+ * `scale`). Returns the result for further checks. */
+static axyb_result solve_exact(const axyb_pair *p, size_t m, axyb_method method,
+                               const axyb_transform *X, const axyb_transform *Y, double scale)
+{
+    axyb_options opt;
+    axyb_options_default(&opt);
+    opt.method = method;
+    axyb_result res;
+    axyb_error err;
+    axyb_residual *r = calloc(m, sizeof *r);
+    assert_non_null(r);
+    axyb_status s = axyb_solve(p, m, &opt, &res, r, &err);
+    if (s != AXYB_OK)
+        fail_msg("%s: %s", axyb_method_name(method), err.message);
+    const double ex = axyb_rotation_angle_between(res.X.R, X->R);
+    const double ey = axyb_rotation_angle_between(res.Y.R, Y->R);
+    const double tx = tdist(res.X.t, X->t) / scale, ty = tdist(res.Y.t, Y->t) / scale;
+    if (!(ex <= 1e-9 && ey <= 1e-9 && tx <= 1e-9 && ty <= 1e-9))
+        fail_msg("%s m=%zu: rotation errors %.2e %.2e, relative translation errors %.2e %.2e",
+                 axyb_method_name(method), m, ex, ey, tx, ty);
+    assert_true(res.rms_position <= 1e-9 * scale);
+    assert_true(res.rms_rotation <= 1e-9);
+    for (size_t i = 0; i < m; ++i)
+        assert_true(r[i].position <= 1e-8 * scale && r[i].rotation <= 1e-8);
+    assert_int_equal(res.method, method);
+    assert_int_equal(res.diag.degenerate, 0);
+    assert_true(res.diag.rot_sv_min > 0.0 && res.diag.rot_sv_max >= res.diag.rot_sv_min);
+    free(r);
+    return res;
+}
+
+static void random_xy(rng *g, axyb_transform *X, axyb_transform *Y)
+{
+    rng_transform(g, 100.0, X);
+    rng_transform(g, 1000.0, Y);
+}
+
+static void test_exact_random(void **state)
+{
+    (void)state;
+    rng g = {0x5eed0001u};
+    const size_t ms[] = {3, 4, 7, 30, 200};
+    for (int trial = 0; trial < 40; ++trial) {
+        const size_t m = ms[trial % 5];
+        axyb_transform X, Y;
+        random_xy(&g, &X, &Y);
+        axyb_pair *p = calloc(m, sizeof *p);
+        for (size_t i = 0; i < m; ++i) {
+            axyb_transform B;
+            rng_transform(&g, 1000.0, &B);
+            make_pair(&X, &Y, &B, &p[i]);
+        }
+        for (int k = 0; k < 3; ++k)
+            solve_exact(p, m, kLinear[k], &X, &Y, 1000.0);
+        free(p);
+    }
+}
+
+/* A_i rotations at and within 1e-4 rad of 180 deg: B_i = Y^-1 A_i X. */
+static void test_exact_a_near_pi(void **state)
+{
+    (void)state;
+    rng g = {0x5eed0002u};
+    const double offs[] = {0.0, 1e-12, 1e-8, 3e-5, 1e-4};
+    for (int trial = 0; trial < 15; ++trial) {
+        const size_t m = 6 + (size_t)trial % 3;
+        axyb_transform X, Y, Yi;
+        random_xy(&g, &X, &Y);
+        axyb_transform_inverse(&Y, &Yi);
+        axyb_pair *p = calloc(m, sizeof *p);
+        for (size_t i = 0; i < m; ++i) {
+            axyb_transform A, YiA;
+            if (i % 2 == 0) {
+                rng_rotation_angle(&g, M_PI - offs[(i / 2 + trial) % 5], A.R);
+                for (int k = 0; k < 3; ++k)
+                    A.t[k] = rng_range(&g, -1000, 1000);
+            } else {
+                rng_transform(&g, 1000.0, &A);
+            }
+            axyb_transform_compose(&Yi, &A, &YiA);
+            axyb_transform_compose(&YiA, &X, &p[i].B);
+            p[i].A = A;
+        }
+        for (int k = 0; k < 3; ++k) {
+            axyb_result r = solve_exact(p, m, kLinear[k], &X, &Y, 1000.0);
+            if (kLinear[k] == AXYB_METHOD_ZHUANG) {
+                /* (21) was near: the frame was changed and |a0| moved well away from 0 */
+                assert_true(r.diag.warnings & AXYB_WARN_FRAME_CHANGE);
+                assert_true(r.diag.min_abs_a0 > 1e-3);
+            }
+        }
+        free(p);
+    }
+}
+
+/* Y at and within 1e-4 rad of 180 deg. */
+static void test_exact_y_near_pi(void **state)
+{
+    (void)state;
+    rng g = {0x5eed0003u};
+    const double offs[] = {0.0, 1e-10, 1e-6, 5e-5, 1e-4};
+    for (int trial = 0; trial < 15; ++trial) {
+        const size_t m = 5 + (size_t)trial % 4;
+        axyb_transform X, Y;
+        random_xy(&g, &X, &Y);
+        rng_rotation_angle(&g, M_PI - offs[trial % 5], Y.R);
+        axyb_pair *p = calloc(m, sizeof *p);
+        for (size_t i = 0; i < m; ++i) {
+            axyb_transform B;
+            rng_transform(&g, 1000.0, &B);
+            make_pair(&X, &Y, &B, &p[i]);
+        }
+        for (int k = 0; k < 3; ++k) {
+            axyb_result r = solve_exact(p, m, kLinear[k], &X, &Y, 1000.0);
+            if (kLinear[k] == AXYB_METHOD_ZHUANG) {
+                assert_true(r.diag.warnings & AXYB_WARN_FRAME_CHANGE);
+                assert_true(r.diag.abs_y0 > 1e-3);
+            }
+        }
+        free(p);
+    }
+}
+
+/* Quaternion signs a naive choice breaks: (a) every relative rotation to pair 0 is 150..179 deg,
+ * so sign(a_0.a_i) = sign(b_0.b_i) cannot be read reliably from pair 0 for any pair; (b) A
+ * rotations whose canonical (w >= 0) quaternion flips sign under tiny changes (w ~ 0) mixed
+ * with ordinary ones. */
+static void test_exact_sign_traps(void **state)
+{
+    (void)state;
+    rng g = {0x5eed0004u};
+    int mixed = 0;
+    for (int trial = 0; trial < 20; ++trial) {
+        const size_t m = 8;
+        axyb_transform X, Y, B0;
+        random_xy(&g, &X, &Y);
+        rng_transform(&g, 1000.0, &B0);
+        axyb_pair *p = calloc(m, sizeof *p);
+        for (size_t i = 0; i < m; ++i) {
+            axyb_transform B = B0, D;
+            if (i > 0) {
+                if (trial % 2 == 0)
+                    rng_rotation_angle(&g, rng_range(&g, 150.0, 179.0) * M_PI / 180.0, D.R);
+                else
+                    rng_rotation_angle(&g, M_PI - (i % 2 ? 1e-9 : 0.3), D.R);
+                for (int k = 0; k < 3; ++k)
+                    D.t[k] = rng_range(&g, -500, 500);
+                axyb_transform_compose(&B0, &D, &B);
+            }
+            make_pair(&X, &Y, &B, &p[i]);
+        }
+        /* the trap is really there: some pair's canonical quaternions disagree in sign with
+         * a_i o x = y o b_i */
+        axyb_quat qx, qy;
+        axyb_quat_from_matrix(X.R, &qx);
+        axyb_quat_from_matrix(Y.R, &qy);
+        int disagree = 0;
+        for (size_t i = 0; i < m; ++i) {
+            axyb_quat a, b, ax, yb;
+            axyb_quat_from_matrix(p[i].A.R, &a);
+            axyb_quat_from_matrix(p[i].B.R, &b);
+            axyb_quat_multiply(&a, &qx, &ax);
+            axyb_quat_multiply(&qy, &b, &yb);
+            if (ax.w * yb.w + ax.x * yb.x + ax.y * yb.y + ax.z * yb.z < 0)
+                ++disagree;
+        }
+        if (disagree > 0 && disagree < (int)m)
+            ++mixed;
+        for (int k = 0; k < 3; ++k)
+            solve_exact(p, m, kLinear[k], &X, &Y, 1000.0);
+        free(p);
+    }
+    assert_true(mixed >= 15);
+}
+
+/* The paper's Section IV cell: Table I PUMA, BASE and TOOL of (41) orthonormalised,
+ * X = TOOL^-1, Y = BASE, B_i = fk(q_i); recovered exactly from joint angles. */
+static void test_puma_table1(void **state)
+{
+    (void)state;
+    static const double base[16] = {-0.99908, -0.03266, 0.02786,  164.226, 0.02737,  0.01553,
+                                    0.99950,  301.638,  -0.03308, 0.99935, -0.01462, -962.841,
+                                    0,        0,        0,        1};
+    static const double tool[16] = {-0.97651, -0.09468, -0.19356, 9.190,   0.06362, -0.98493,
+                                    0.16082,  5.397,    -0.20587, 0.14473, 0.96782, 62.628,
+                                    0,        0,        0,        1};
+    axyb_transform BASE, TOOL, X;
+    axyb_error err;
+    for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) {
+            BASE.R[3 * r + c] = base[4 * r + c];
+            TOOL.R[3 * r + c] = tool[4 * r + c];
+        }
+    for (int r = 0; r < 3; ++r) {
+        BASE.t[r] = base[4 * r + 3];
+        TOOL.t[r] = tool[4 * r + 3];
+    }
+    /* (41) is printed to 5 digits: not orthonormal at 1e-6, but close */
+    assert_int_equal(axyb_rotation_validate(BASE.R, 1e-6, &err), AXYB_EINPUT);
+    assert_int_equal(axyb_rotation_validate(BASE.R, 1e-3, &err), AXYB_OK);
+    assert_int_equal(axyb_rotation_orthonormalize(BASE.R, BASE.R, &err), AXYB_OK);
+    assert_int_equal(axyb_rotation_orthonormalize(TOOL.R, TOOL.R, &err), AXYB_OK);
+    assert_int_equal(axyb_rotation_validate(BASE.R, 1e-12, &err), AXYB_OK);
+    axyb_transform_inverse(&TOOL, &X);
+
+    axyb_robot_model puma;
+    assert_int_equal(axyb_model_builtin("puma560", &puma, &err), AXYB_OK);
+    rng g = {0x5eed0005u};
+    const size_t ms[] = {3, 7, 30};
+    for (int k = 0; k < 3; ++k) {
+        const size_t m = ms[k];
+        for (int trial = 0; trial < 5; ++trial) {
+            axyb_pair p[30];
+            memset(p, 0, sizeof p);
+            for (size_t i = 0; i < m; ++i) {
+                double q[6];
+                for (int j = 0; j < 6; ++j)
+                    q[j] = rng_range(&g, -2.5, 2.5);
+                axyb_transform B;
+                assert_int_equal(axyb_fk(&puma, q, 6, &B, &err), AXYB_OK);
+                make_pair(&X, &BASE, &B, &p[i]);
+            }
+            for (int j = 0; j < 3; ++j)
+                solve_exact(p, m, kLinear[j], &X, &BASE, 1000.0);
+        }
+    }
+}
+
+static void fill_random(rng *g, axyb_pair *p, size_t m)
+{
+    axyb_transform X, Y;
+    random_xy(g, &X, &Y);
+    for (size_t i = 0; i < m; ++i) {
+        axyb_transform B;
+        rng_transform(g, 1000.0, &B);
+        make_pair(&X, &Y, &B, &p[i]);
+    }
+}
+
+static void expect_input_error(const axyb_pair *p, size_t m, int index, const char *needle)
+{
+    axyb_result res;
+    axyb_error err;
+    axyb_options opt;
+    axyb_options_default(&opt);
+    opt.method = AXYB_METHOD_ZHUANG;
+    assert_int_equal(axyb_solve(p, m, &opt, &res, NULL, &err), AXYB_EINPUT);
+    assert_int_equal(err.status, AXYB_EINPUT);
+    assert_int_equal(err.index, index);
+    if (strstr(err.message, needle) == NULL)
+        fail_msg("message '%s' lacks '%s'", err.message, needle);
+    /* axyb_check reports the same */
+    axyb_diagnostics d;
+    assert_int_equal(axyb_check(p, m, 1e-6, &d, &err), AXYB_EINPUT);
+    assert_int_equal(err.index, index);
+}
+
+static void test_invalid_input(void **state)
+{
+    (void)state;
+    rng g = {0x5eed0006u};
+    axyb_pair p[10], q[10];
+    fill_random(&g, p, 10);
+
+    memcpy(q, p, sizeof p);
+    q[3].A.t[1] = NAN;
+    expect_input_error(q, 10, 3, "pair 3: A translation y is not finite");
+
+    memcpy(q, p, sizeof p);
+    q[4].B.R[5] = INFINITY;
+    expect_input_error(q, 10, 4, "pair 4: B rotation has a non-finite entry");
+
+    memcpy(q, p, sizeof p);
+    q[5].B.R[0] += 1e-3; /* not orthonormal: 2e-3 measured against 1e-6 */
+    expect_input_error(q, 10, 5, "pair 5: B rotation is not orthonormal (max |R^T R - I| = ");
+    expect_input_error(q, 10, 5, "e-03 > 1e-06)");
+
+    memcpy(q, p, sizeof p);
+    for (int k = 0; k < 3; ++k) /* a reflection: orthonormal, det -1 */
+        q[7].A.R[6 + k] = -q[7].A.R[6 + k];
+    expect_input_error(q, 10, 7, "pair 7: A rotation has det -1");
+
+    memcpy(q, p, sizeof p);
+    q[0].sigma_rot = -1.0;
+    expect_input_error(q, 10, 0, "pair 0: sigma_rot");
+
+    /* within a looser tolerance the slightly non-orthonormal rotation is accepted */
+    memcpy(q, p, sizeof p);
+    for (int k = 0; k < 9; ++k) /* |R^T R - I| = 4e-6, |det - 1| = 6e-6 */
+        q[5].B.R[k] *= 1.0 + 2e-6;
+    axyb_options opt;
+    axyb_options_default(&opt);
+    opt.method = AXYB_METHOD_SHAH;
+    axyb_result res;
+    axyb_error err;
+    assert_int_equal(axyb_solve(q, 10, &opt, &res, NULL, &err), AXYB_EINPUT);
+    opt.tol = 1e-5;
+    assert_int_equal(axyb_solve(q, 10, &opt, &res, NULL, &err), AXYB_OK);
+
+    /* bad arguments */
+    assert_int_equal(axyb_solve(NULL, 3, &opt, &res, NULL, &err), AXYB_EINVAL);
+    assert_int_equal(axyb_solve(p, 3, &opt, NULL, NULL, &err), AXYB_EINVAL);
+    opt.method = (axyb_method)42;
+    assert_int_equal(axyb_solve(p, 3, &opt, &res, NULL, &err), AXYB_EINVAL);
+    opt.method = AXYB_METHOD_SHAH;
+    opt.tol = NAN;
+    assert_int_equal(axyb_solve(p, 3, &opt, &res, NULL, &err), AXYB_EINVAL);
+}
+
+static void test_residuals(void **state)
+{
+    (void)state;
+    rng g = {0x5eed0007u};
+    axyb_transform X, Y;
+    random_xy(&g, &X, &Y);
+    axyb_pair p[5];
+    for (int i = 0; i < 5; ++i) {
+        axyb_transform B;
+        rng_transform(&g, 1000.0, &B);
+        make_pair(&X, &Y, &B, &p[i]);
+    }
+    /* move the measured tool position of pair 2 by (3, 4, 0): residual 5; rotate pair 4's A by
+     * 0.01 rad */
+    p[2].A.t[0] += 3.0;
+    p[2].A.t[1] += 4.0;
+    double Rz[9], axis[3] = {0, 0, 1};
+    axyb_rotation_from_axis_angle(axis, 0.01, Rz);
+    axyb_transform Dz = {{0}, {0, 0, 0}};
+    memcpy(Dz.R, Rz, sizeof Rz);
+    axyb_transform_compose(&Dz, &p[4].A, &p[4].A);
+    axyb_residual r[5];
+    double rp, rr;
+    axyb_error err;
+    assert_int_equal(axyb_residuals(p, 5, &X, &Y, r, &rp, &rr, &err), AXYB_OK);
+    assert_true(fabs(r[2].position - 5.0) < 1e-9);
+    assert_true(r[2].rotation < 1e-12);
+    assert_true(fabs(r[4].rotation - 0.01) < 1e-12);
+    assert_true(r[0].position < 1e-9 && r[0].rotation < 1e-12);
+    assert_true(fabs(rp - sqrt((25.0 + r[4].position * r[4].position) / 5.0)) < 1e-9);
+    assert_true(fabs(rr - 0.01 / sqrt(5.0)) < 1e-12);
+    assert_int_equal(axyb_residuals(p, 5, NULL, &Y, r, &rp, &rr, &err), AXYB_EINVAL);
+}
+
+static void test_options_and_names(void **state)
+{
+    (void)state;
+    axyb_options o;
+    axyb_options_default(&o);
+    assert_int_equal(o.method, AXYB_METHOD_AUTO);
+    assert_true(o.tol == AXYB_ROT_TOL);
+    assert_int_equal(o.robust, 1);
+    assert_int_equal(o.max_iterations, 100);
+    assert_int_equal(o.covariance, 1);
+    const char *names[] = {"auto", "ml", "zhuang", "shah", "li"};
+    for (int k = 0; k < 5; ++k) {
+        axyb_method m;
+        axyb_error err;
+        assert_string_equal(axyb_method_name((axyb_method)k), names[k]);
+        assert_int_equal(axyb_method_from_name(names[k], &m, &err), AXYB_OK);
+        assert_int_equal(m, k);
+    }
+    axyb_method m;
+    axyb_error err;
+    assert_int_equal(axyb_method_from_name("tsai", &m, &err), AXYB_EINVAL);
+    assert_non_null(strstr(err.message, "tsai"));
+    assert_string_equal(axyb_method_name((axyb_method)99), "unknown");
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_exact_random),    cmocka_unit_test(test_exact_a_near_pi),
+        cmocka_unit_test(test_exact_y_near_pi), cmocka_unit_test(test_exact_sign_traps),
+        cmocka_unit_test(test_puma_table1),     cmocka_unit_test(test_invalid_input),
+        cmocka_unit_test(test_residuals),       cmocka_unit_test(test_options_and_names),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
