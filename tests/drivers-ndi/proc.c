@@ -102,3 +102,8 @@ int child_stop(child *c)
     }
     return r;
 }
+
+int child_stop_signal(child *c)
+{
+    return c->pid > 0 ? kill(c->pid, SIGTERM) : -1;
+}

@@ -20,6 +20,8 @@ int child_start(child *c, char *const argv[]);
 int child_line(child *c, char *line, size_t cap, int timeout_ms);
 /* SIGTERM, wait; returns the exit status (or 128 + signal). */
 int child_stop(child *c);
+/* SIGTERM only (read the rest of its stdout, then child_wait). 0 or -1. */
+int child_stop_signal(child *c);
 int child_wait(child *c, int timeout_ms);
 int64_t test_mono_us(void);
 /* $AXYB_BINARY_DIR/rel */

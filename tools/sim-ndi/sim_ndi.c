@@ -14,7 +14,8 @@
  * of every Nth reply; --truncate-every N sends only the first half of every Nth reply (no CR /
  * no body CRC); --garbage-every N writes 7 noise bytes before every Nth reply. --unplug-after S
  * closes the pty S seconds after TSTART (SIGUSR1 does it at once), keeps it closed for
- * --unplug-for S, then opens a new one, repoints --link and prints "reopened PATH". */
+ * --unplug-for S, then opens a new one, repoints --link and prints "reopened PATH". At exit it
+ * prints "replies N", the number of tracking replies sent. */
 #include <errno.h>
 #include <fcntl.h>
 #include <getopt.h>
@@ -104,6 +105,7 @@ static void usage(FILE *f)
             "\n"
             "Break stand-in: a NUL byte or the command RESET. The host's baud switch is checked\n"
             "through the pty's termios (a command at the wrong rate gets noise).\n"
+            "At exit \"replies N\" (tracking replies sent) is printed on stdout.\n"
             "Exit status: 0 on SIGINT/SIGTERM, 1 on error, 2 on a usage error.\n");
 }
 
@@ -589,6 +591,9 @@ int main(int argc, char **argv)
     }
     if (s.master >= 0)
         pty_close(&s);
+    /* For tests: how many tracking replies went out (damaged ones included). */
+    printf("replies %" PRIu64 "\n", s.replies);
+    fflush(stdout);
     simcell_destroy(s.cell);
     return rc;
 }
