@@ -5,3 +5,6 @@ axyb_add_test(NAME test_ndi_parse SOURCES test_ndi_parse.c LIBS axyb_driver_ndi 
 axyb_add_test(NAME test_ndi_driver SOURCES test_ndi_driver.c proc.c LIBS axyb_drivers
               LABELS drivers TIMEOUT 180)
 add_dependencies(test_ndi_driver axyb-sim-ndi)
+axyb_add_test(NAME test_ndi_bridge SOURCES test_ndi_bridge.c proc.c
+              LIBS axyb_lcmtypes PkgConfig::JANSSON m LABELS drivers TIMEOUT 120)
+add_dependencies(test_ndi_bridge axyb-sim-ndi axyb-bridge)
