@@ -49,6 +49,7 @@ struct station {
     int pending;
     int64_t pend_start, pend_end;
     uint64_t pend_period;
+    int64_t pend_still_end; /* last still joint sample of its period once that ended */
 
     station_event events[EVENTS];
     int ev_head, ev_count;
@@ -306,10 +307,11 @@ static void push_rejection(station *s, station_reject reason, const char *msg)
 /* The still period ends (the joints moved, or their stream had a gap). A period whose windows
  * all failed is rejected once, with the last reason; a window still waiting for the tracker is
  * judged when the tracker catches up. */
-static void still_end(station *s)
+static void still_end(station *s, int64_t last_still)
 {
-    if (!s->captured && s->fail != STATION_REJECT_NONE &&
-        !(s->pending && s->pend_period == s->period))
+    if (s->pending && s->pend_period == s->period)
+        s->pend_still_end = last_still;
+    else if (!s->captured && s->fail != STATION_REJECT_NONE)
         push_rejection(s, s->fail, s->fail_msg);
     s->fail = STATION_REJECT_NONE;
     s->captured = 0;
@@ -338,6 +340,7 @@ static void evaluate(station *s)
             s->pend_start = s->try_start;
             s->pend_end = s->try_start + settle;
             s->pend_period = s->period;
+            s->pend_still_end = INT64_MAX;
         }
         /* Wait for the tracker to reach the window's end, or give up waiting after max_latency:
          * a tracker that stopped sending counts as hidden. */
@@ -347,6 +350,7 @@ static void evaluate(station *s)
         judge(s, s->pend_start, s->pend_end, 0, &ev);
         s->pending = 0;
         int current = s->pend_period == s->period && s->cand_active;
+        int64_t next = s->pend_start + settle / 4 + 1; /* slide on while still */
         if (ev.kind == STATION_EVENT_PAIR) {
             push_event(s, &ev);
             if (current) {
@@ -356,7 +360,13 @@ static void evaluate(station *s)
         } else if (current) {
             s->fail = ev.reason;
             snprintf(s->fail_msg, sizeof s->fail_msg, "%s", ev.message);
-            s->try_start = s->pend_start + settle / 4 + 1; /* slide on while still */
+            s->try_start = next;
+        } else if (next + settle <= s->pend_still_end) {
+            /* Its still period is over but lasted long enough for a later window: judging late
+             * (a lagging stream) must not change the outcome. */
+            s->pending = 1;
+            s->pend_start = next;
+            s->pend_end = next + settle;
         } else {
             push_rejection(s, ev.reason, ev.message); /* its still period is over */
         }
@@ -403,7 +413,7 @@ int station_add_joints(station *s, const joint_sample *j, int64_t now_us)
     }
     if (moved) {
         if (s->cand_active)
-            still_end(s);
+            still_end(s, prev);
         still_begin(s, r);
     }
     evaluate(s);

@@ -1,0 +1,293 @@
+/* axybd config parser: defaults, every key, and every error with its line. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include <cmocka.h>
+
+#include "config.h"
+#include "testutil.h"
+
+static config cfg;
+static config_errors errs;
+
+static int parse(const char *text)
+{
+    return config_parse(text, strlen(text), &cfg, &errs);
+}
+
+/* The error at `line` contains `needle`. */
+static void expect_error(int line, const char *needle)
+{
+    for (int i = 0; i < errs.count; i++) {
+        if (errs.items[i].line == line && strstr(errs.items[i].message, needle) != NULL)
+            return;
+    }
+    for (int i = 0; i < errs.count; i++)
+        print_message("  have %d: %s\n", errs.items[i].line, errs.items[i].message);
+    fail_msg("no error at line %d containing '%s'", line, needle);
+}
+
+static void test_defaults_and_shipped_file(void **state)
+{
+    (void)state;
+    assert_int_equal(parse(""), 0);
+    assert_string_equal(cfg.tracker.channel, "AXYB_TRACKER");
+    assert_string_equal(cfg.joints.channel, "AXYB_JOINTS");
+    assert_string_equal(cfg.calibration_channel, "AXYB_CALIBRATION");
+    assert_string_equal(cfg.status_channel, "AXYB_STATUS");
+    assert_string_equal(cfg.command_channel, "AXYB_COMMAND");
+    assert_string_equal(cfg.lcm_url, "");
+    assert_int_equal(cfg.commands_enabled, 0);
+    assert_string_equal(cfg.method, "auto");
+    assert_int_equal(cfg.model.joints, 6); /* puma560 resolved */
+
+    /* The shipped example documents exactly the defaults. */
+    config shipped;
+    assert_int_equal(config_load(AXYB_SOURCE_DIR "/daemon/axybd.conf", &shipped, &errs), 0);
+    config def;
+    config_default(&def);
+    assert_string_equal(shipped.tracker.source, def.tracker.source);
+    assert_near(shipped.settle_time, def.settle_time, 0);
+    assert_near(shipped.joint_still_deg, def.joint_still_deg, 0);
+    assert_near(shipped.spread_pos, def.spread_pos, 0);
+    assert_near(shipped.spread_rot_deg, def.spread_rot_deg, 0);
+    assert_int_equal(shipped.min_samples, def.min_samples);
+    assert_near(shipped.max_dropout, def.max_dropout, 0);
+    assert_near(shipped.max_latency, def.max_latency, 0);
+    assert_near(shipped.max_future, def.max_future, 0);
+    assert_int_equal(shipped.min_pairs, def.min_pairs);
+    assert_int_equal(shipped.max_pairs, def.max_pairs);
+    assert_int_equal(shipped.robust, def.robust);
+    assert_int_equal(shipped.commands_enabled, def.commands_enabled);
+    assert_string_equal(shipped.state_directory, def.state_directory);
+    assert_string_equal(shipped.lcm_url, "");
+}
+
+static void test_all_keys(void **state)
+{
+    (void)state;
+    const char *text = "[lcm]\n"
+                       "url = udpm://239.255.76.67:7801?ttl=0\n"
+                       "calibration_channel = CAL\n"
+                       "status_channel = ST\n"
+                       "[tracker]\n"
+                       "source = lcm\n"
+                       "channel = TR\n"
+                       "target_id = tool1\n"
+                       "[joints]\n"
+                       "channel = JS\n"
+                       "robot_id = r1\n"
+                       "[robot]\n"
+                       "model = puma560\n"
+                       "[station]\n"
+                       "settle_time = 0.5\n"
+                       "joint_still_deg = 0.02\n"
+                       "spread_pos = 0.3\n"
+                       "spread_rot_deg = 0.05\n"
+                       "min_samples = 7\n"
+                       "max_dropout = 0.1\n"
+                       "max_latency = 0.2\n"
+                       "max_future = 2\n"
+                       "auto_detect = no\n"
+                       "[solve]\n"
+                       "method = zhuang\n"
+                       "min_pairs = 4\n"
+                       "max_pairs = 50\n"
+                       "sigma_rot_deg = 0.01\n"
+                       "sigma_pos = 0.1\n"
+                       "robust = off\n"
+                       "[commands]\n"
+                       "enabled = true\n"
+                       "channel = CMD\n"
+                       "[state]\n"
+                       "directory = /tmp/x\n";
+    assert_int_equal(parse(text), 0);
+    assert_string_equal(cfg.lcm_url, "udpm://239.255.76.67:7801?ttl=0");
+    assert_string_equal(cfg.calibration_channel, "CAL");
+    assert_string_equal(cfg.status_channel, "ST");
+    assert_string_equal(cfg.tracker.channel, "TR");
+    assert_string_equal(cfg.tracker.id, "tool1");
+    assert_string_equal(cfg.joints.channel, "JS");
+    assert_string_equal(cfg.joints.id, "r1");
+    assert_near(cfg.settle_time, 0.5, 0);
+    assert_near(cfg.joint_still_deg, 0.02, 0);
+    assert_near(cfg.spread_pos, 0.3, 0);
+    assert_near(cfg.spread_rot_deg, 0.05, 0);
+    assert_int_equal(cfg.min_samples, 7);
+    assert_near(cfg.max_dropout, 0.1, 0);
+    assert_near(cfg.max_latency, 0.2, 0);
+    assert_near(cfg.max_future, 2, 0);
+    assert_int_equal(cfg.auto_detect, 0);
+    assert_string_equal(cfg.method, "zhuang");
+    assert_int_equal(cfg.min_pairs, 4);
+    assert_int_equal(cfg.max_pairs, 50);
+    assert_near(cfg.sigma_rot_deg, 0.01, 0);
+    assert_near(cfg.sigma_pos, 0.1, 0);
+    assert_int_equal(cfg.robust, 0);
+    assert_int_equal(cfg.commands_enabled, 1);
+    assert_string_equal(cfg.command_channel, "CMD");
+    assert_string_equal(cfg.state_directory, "/tmp/x");
+}
+
+static void test_errors_with_lines(void **state)
+{
+    (void)state;
+    const char *text = "stray = 1\n"               /* 1 */
+                       "[lcm]\n"                   /* 2 */
+                       "foo = 1\n"                 /* 3 */
+                       "[bogus]\n"                 /* 4 */
+                       "x = 1\n"                   /* 5: in an unknown section: not again */
+                       "[station]\n"               /* 6 */
+                       "settle_time = abc\n"       /* 7 */
+                       "min_samples = 0\n"         /* 8 */
+                       "max_dropout = 1.5\n"       /* 9 */
+                       "auto_detect = maybe\n"     /* 10 */
+                       "settle_time = 2\n"         /* 11: duplicate */
+                       "this line is not ini\n"    /* 12 */
+                       "[solve]\n"                 /* 13 */
+                       "method = newton\n"         /* 14 */
+                       "min_pairs = 2.5\n"         /* 15 */
+                       "[joints]\n"                /* 16 */
+                       "baud = 115200\n"           /* 17: lcm source takes no driver keys */
+                       "channel = has space\n"     /* 18 */
+                       "[tracker]\n"               /* 19 */
+                       "source = carrier-pigeon\n" /* 20 */
+                       "[commands]\n"              /* 21 */
+                       "enabled = 2\n"             /* 22 */
+                       "[robot]\n"                 /* 23 */
+                       "model = kuka-mystery\n"    /* 24 */
+                       "[state]\n"                 /* 25 */
+                       "directory =\n"             /* 26 */
+                       "[unterminated\n";          /* 27 */
+    assert_int_equal(parse(text), -1);
+    expect_error(1, "outside any section");
+    expect_error(3, "unknown key 'foo' in [lcm]");
+    expect_error(4, "unknown section [bogus]");
+    expect_error(7, "'abc' is not a number");
+    expect_error(8, "out of range");
+    expect_error(9, "out of range");
+    expect_error(10, "not a boolean");
+    expect_error(11, "duplicate key 'settle_time'");
+    expect_error(12, "syntax error");
+    expect_error(14, "'newton' is not one of");
+    expect_error(15, "not an integer");
+    expect_error(17, "unknown key 'baud' in [joints]");
+    expect_error(18, "spaces");
+    expect_error(20, "'carrier-pigeon' is not an input");
+    expect_error(22, "not a boolean");
+    expect_error(24, "model:");
+    expect_error(26, "empty value");
+    /* The errors come sorted by line and nothing is reported for line 5. */
+    for (int i = 1; i < errs.count; i++)
+        assert_true(errs.items[i - 1].line <= errs.items[i].line);
+    for (int i = 0; i < errs.count; i++)
+        assert_int_not_equal(errs.items[i].line, 5);
+}
+
+static void test_syntax_errors_each_line(void **state)
+{
+    (void)state;
+    /* inih stops reporting after the first syntax error; ours are all line-exact. */
+    assert_int_equal(parse("[lcm]\nurl = a\n[station\n"), -1);
+    expect_error(3, "syntax error");
+    char longline[400];
+    memset(longline, 'x', sizeof longline);
+    memcpy(longline, "[lcm]\nurl = ", 12);
+    longline[sizeof longline - 2] = '\n';
+    longline[sizeof longline - 1] = '\0';
+    assert_int_equal(parse(longline), -1);
+    expect_error(2, "line too long");
+}
+
+static void test_driver_options_passed_through(void **state)
+{
+    (void)state;
+    /* Whether a driver is built in depends on the tree; use any tracker driver the table has. */
+    const driver_type *t = NULL;
+    for (size_t i = 0; driver_at(i) != NULL; i++)
+        if (driver_at(i)->kind == DRIVER_TRACKER)
+            t = driver_at(i);
+    if (t == NULL)
+        skip();
+    char text[512];
+    snprintf(text, sizeof text,
+             "[tracker]\n"
+             "source = %s\n"
+             "device = /dev/ttyUSB0\n"
+             "rate = 60\n"
+             "target_id = 01\n",
+             t->name);
+    assert_int_equal(parse(text), 0);
+    driver_option o[8];
+    size_t n = config_driver_options(&cfg.tracker, o, 8);
+    assert_int_equal(n, 2);
+    assert_string_equal(o[0].key, "device");
+    assert_string_equal(o[0].value, "/dev/ttyUSB0");
+    assert_int_equal(o[0].line, 3);
+    assert_string_equal(o[1].key, "rate");
+    assert_int_equal(o[1].line, 4);
+    assert_string_equal(cfg.tracker.id, "01");
+
+    /* A tracker driver cannot feed the joints input. */
+    snprintf(text, sizeof text, "[joints]\nsource = %s\n", t->name);
+    assert_int_equal(parse(text), -1);
+    expect_error(2, "does not produce joint samples");
+}
+
+static void test_model_file(void **state)
+{
+    (void)state;
+    char dir[] = "/tmp/axybd-config-XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    char path[256], model[256];
+    snprintf(model, sizeof model, "%s/bad-model.ini", dir);
+    FILE *f = fopen(model, "w");
+    assert_non_null(f);
+    fputs("this is not a model\n", f);
+    fclose(f);
+    snprintf(path, sizeof path, "%s/a.conf", dir);
+    f = fopen(path, "w");
+    assert_non_null(f);
+    fputs("[robot]\nmodel_file = bad-model.ini\n", f);
+    fclose(f);
+    assert_int_equal(config_load(path, &cfg, &errs), -1);
+    expect_error(2, "bad-model.ini:");
+
+    f = fopen(path, "w");
+    fputs("[robot]\nmodel_file = missing.ini\n", f);
+    fclose(f);
+    assert_int_equal(config_load(path, &cfg, &errs), -1);
+    expect_error(2, "missing.ini");
+
+    f = fopen(path, "w");
+    fputs("[robot]\nmodel = puma560\nmodel_file = x.ini\n", f);
+    fclose(f);
+    assert_int_equal(config_load(path, &cfg, &errs), -1);
+    expect_error(3, "either model or model_file");
+
+    assert_int_equal(config_load("/nonexistent/axybd.conf", &cfg, &errs), -1);
+    assert_int_equal(errs.items[0].line, 0);
+    assert_non_null(strstr(errs.items[0].message, "cannot open"));
+    unlink(model);
+    unlink(path);
+    rmdir(dir);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_defaults_and_shipped_file),
+        cmocka_unit_test(test_all_keys),
+        cmocka_unit_test(test_errors_with_lines),
+        cmocka_unit_test(test_syntax_errors_each_line),
+        cmocka_unit_test(test_driver_options_passed_through),
+        cmocka_unit_test(test_model_file),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

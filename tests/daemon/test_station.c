@@ -1,0 +1,597 @@
+/* Station detector: still / moving / hidden / moved windows, pairing by timestamp with
+ * out-of-order arrival, dropped timestamps, capture by command, the SO(3) mean and its sqrt(N)
+ * noise reduction. Pure logic: synthetic samples, no I/O. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "station.h"
+#include "testutil.h"
+
+#define T0  1700000000000000LL      /* utime of the synthetic session's start */
+#define NOW (T0 + 3600LL * 1000000) /* the "host clock": later than every sample */
+#define NJ  6
+
+/* Deterministic Gaussian noise (xorshift + Box-Muller). */
+static uint64_t rng = 88172645463325252ULL;
+static double uniform(void)
+{
+    rng ^= rng << 13;
+    rng ^= rng >> 7;
+    rng ^= rng << 17;
+    return ((rng >> 11) + 0.5) / 9007199254740992.0;
+}
+static double gauss(void)
+{
+    return sqrt(-2 * log(uniform())) * cos(2 * M_PI * uniform());
+}
+
+static station_params params(void)
+{
+    station_params p;
+    p.settle_s = 0.5;
+    p.joint_still_rad = 0.01 * M_PI / 180;
+    p.spread_pos = 1.0;
+    p.spread_rot_rad = 0.1 * M_PI / 180;
+    p.min_samples = 20;
+    p.max_dropout = 0.3;
+    p.max_latency_s = 0.2;
+    p.max_future_s = 1.0;
+    p.auto_detect = 1;
+    return p;
+}
+
+static void quat_from_rotvec(const double w[3], double q[4])
+{
+    double a = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+    double s = a > 0 ? sin(a / 2) / a : 0.5;
+    q[0] = cos(a / 2);
+    q[1] = w[0] * s;
+    q[2] = w[1] * s;
+    q[3] = w[2] * s;
+}
+
+static void quat_mul(const double a[4], const double b[4], double o[4])
+{
+    o[0] = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3];
+    o[1] = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2];
+    o[2] = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1];
+    o[3] = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0];
+}
+
+/* The session: the robot's joint angles and the tracker's true pose as functions of time. A
+ * station is [start, start + dwell) with the joints at station_q(k); between stations the joints
+ * ramp. The tracker pose is tied to the station index so each station has its own A. */
+typedef struct scene {
+    double dwell, move;
+    int stations;
+    double pos_noise, rot_noise; /* tracker noise: sigma of each coordinate / rotation axis */
+    double drift;                /* tracker drift per second during station `drift_station` */
+    int drift_station;
+    int hidden_station;  /* tracker not visible during this station */
+    double hidden_until; /* ... or only for this many seconds from its start */
+} scene;
+
+static void station_q(int k, double q[NJ])
+{
+    for (int j = 0; j < NJ; j++)
+        q[j] = 0.3 * sin(1.0 + k * 1.7 + j * 0.9);
+}
+
+static double period(const scene *s)
+{
+    return s->dwell + s->move;
+}
+
+/* Joints at time t (s); *station = index while dwelling, -1 while moving. */
+static void joints_at(const scene *s, double t, double q[NJ], int *station)
+{
+    int k = (int)floor(t / period(s));
+    double u = t - k * period(s);
+    double a[NJ], b[NJ];
+    station_q(k, a);
+    station_q(k + 1, b);
+    if (u < s->dwell) {
+        memcpy(q, a, sizeof a);
+        *station = k;
+    } else {
+        double f = (u - s->dwell) / s->move;
+        for (int j = 0; j < NJ; j++)
+            q[j] = a[j] + f * (b[j] - a[j]);
+        *station = -1;
+    }
+}
+
+/* The tracker's true pose along the path: x = k at station k, k + f while moving on to k + 1.
+ * Continuous, so the tracker agrees with the joints at every instant. */
+static void true_pose_at(double x, double p[3], double q[4])
+{
+    p[0] = 100 + 10 * x;
+    p[1] = -50 + 3 * x;
+    p[2] = 800;
+    double w[3] = {0.2 + 0.1 * x, -0.3, 0.5 + 0.05 * x};
+    quat_from_rotvec(w, q);
+}
+
+static void true_pose(int k, double p[3], double q[4])
+{
+    true_pose_at(k, p, q);
+}
+
+static void tracker_at(const scene *s, double t, tracker_sample *ts)
+{
+    memset(ts, 0, sizeof *ts);
+    ts->utime = T0 + (int64_t)llround(t * 1e6);
+    ts->frame = -1;
+    ts->error_rms = 0.1;
+    int kk = (int)floor(t / period(s));
+    double u = t - kk * period(s);
+    int k = u < s->dwell ? kk : -1;
+    double x = k >= 0 ? kk : kk + (u - s->dwell) / s->move;
+    double p[3], r[4];
+    true_pose_at(x, p, r);
+    if (k >= 0 && k == s->drift_station)
+        p[1] += s->drift * u;
+    for (int i = 0; i < 3; i++)
+        p[i] += s->pos_noise * gauss();
+    double w[3] = {s->rot_noise * gauss(), s->rot_noise * gauss(), s->rot_noise * gauss()};
+    double dq[4];
+    quat_from_rotvec(w, dq);
+    quat_mul(r, dq, ts->orientation);
+    memcpy(ts->position, p, sizeof p);
+    ts->visible = 1;
+    if (k >= 0 && k == s->hidden_station && (s->hidden_until <= 0 || u < s->hidden_until))
+        ts->visible = 0;
+}
+
+static void joint_sample_at(const scene *s, double t, joint_sample *js)
+{
+    memset(js, 0, sizeof *js);
+    js->utime = T0 + (int64_t)llround(t * 1e6);
+    js->num_joints = NJ;
+    int k;
+    joints_at(s, t, js->position, &k);
+}
+
+typedef struct collected {
+    station_event ev[32];
+    int n;
+} collected;
+
+static void drain(station *st, collected *c)
+{
+    station_event e;
+    while (station_next_event(st, &e)) {
+        assert_true(c->n < 32);
+        c->ev[c->n++] = e;
+    }
+}
+
+/* Feeds [0, duration) in time order: joints at jr Hz, tracker at tr Hz, interleaved. */
+static void run_in_order(station *st, const scene *s, double duration, double jr, double tr,
+                         collected *c)
+{
+    double tj = 0, tt = 0;
+    while (tj < duration || tt < duration) {
+        if (tj <= tt && tj < duration) {
+            joint_sample js;
+            joint_sample_at(s, tj, &js);
+            assert_int_equal(station_add_joints(st, &js, NOW), 0);
+            tj += 1.0 / jr;
+        } else {
+            tracker_sample ts;
+            tracker_at(s, tt, &ts);
+            assert_int_equal(station_add_tracker(st, &ts, NOW), 0);
+            tt += 1.0 / tr;
+        }
+        drain(st, c);
+    }
+}
+
+static scene base_scene(void)
+{
+    scene s;
+    memset(&s, 0, sizeof s);
+    s.dwell = 1.0;
+    s.move = 0.6;
+    s.stations = 4;
+    s.pos_noise = 0.05;
+    s.rot_noise = 0.0002;
+    s.drift_station = -1;
+    s.hidden_station = -1;
+    return s;
+}
+
+static void test_still_stations_give_pairs(void **state)
+{
+    (void)state;
+    station_params p = params();
+    station *st = station_create(&p);
+    scene s = base_scene();
+    collected c = {0};
+    run_in_order(st, &s, 4 * period(&s), 250, 200, &c);
+    assert_int_equal(c.n, 4);
+    for (int k = 0; k < 4; k++) {
+        const station_event *e = &c.ev[k];
+        assert_int_equal(e->kind, STATION_EVENT_PAIR);
+        double q[NJ], tp[3], tq[4];
+        station_q(k, q);
+        for (int j = 0; j < NJ; j++)
+            assert_near(e->pair.q[j], q[j], 1e-12);
+        true_pose(k, tp, tq);
+        for (int i = 0; i < 3; i++) /* 100 samples, sigma 0.05: the mean within 0.05 */
+            assert_near(e->pair.position[i], tp[i], 0.05);
+        assert_true(station_quat_angle(e->pair.orientation, tq) < 0.0002);
+        /* The window lies inside the dwell and is settle_s long. */
+        int64_t start = T0 + (int64_t)(k * period(&s) * 1e6);
+        assert_true(e->pair.t_start >= start);
+        assert_true(e->pair.t_end <= start + (int64_t)(s.dwell * 1e6));
+        assert_int_equal(e->pair.t_end - e->pair.t_start, 500000);
+        assert_in_range(e->pair.tracker_visible, 95, 105);
+        assert_in_range(e->pair.joint_samples, 120, 130);
+        assert_true(e->pair.spread_pos < 1.0);
+    }
+    station_stats ss;
+    station_get_stats(st, &ss);
+    assert_int_equal(ss.pairs, 4);
+    assert_int_equal(ss.rejected, 0);
+    station_destroy(st);
+}
+
+static void test_moving_robot_gives_nothing(void **state)
+{
+    (void)state;
+    station_params p = params();
+    station *st = station_create(&p);
+    scene s = base_scene();
+    s.dwell = 0.3; /* shorter than settle_s: never still long enough */
+    collected c = {0};
+    run_in_order(st, &s, 5 * period(&s), 250, 200, &c);
+    assert_int_equal(c.n, 0);
+    station_stats ss;
+    station_get_stats(st, &ss);
+    assert_int_equal(ss.pairs + ss.rejected, 0);
+    station_destroy(st);
+}
+
+static void test_hidden_tracker_rejected(void **state)
+{
+    (void)state;
+    station_params p = params();
+    station *st = station_create(&p);
+    scene s = base_scene();
+    s.hidden_station = 1;
+    collected c = {0};
+    run_in_order(st, &s, 3 * period(&s), 250, 200, &c);
+    assert_int_equal(c.n, 3);
+    assert_int_equal(c.ev[0].kind, STATION_EVENT_PAIR);
+    assert_int_equal(c.ev[1].kind, STATION_EVENT_REJECTED);
+    assert_int_equal(c.ev[1].reason, STATION_REJECT_HIDDEN);
+    assert_non_null(strstr(c.ev[1].message, "tracker hidden"));
+    assert_int_equal(c.ev[2].kind, STATION_EVENT_PAIR);
+    station_stats ss;
+    station_get_stats(st, &ss);
+    assert_int_equal(ss.rejected, 1);
+    assert_int_equal(ss.rejected_hidden, 1);
+    assert_non_null(strstr(ss.last_rejection, "tracker hidden"));
+    station_destroy(st);
+}
+
+static void test_brief_occlusion_retried(void **state)
+{
+    (void)state;
+    /* Hidden for the first 0.2 s of a 1 s dwell: the first window fails, a later one (slid by a
+     * quarter window) is clean and gives the pair; nothing is rejected. */
+    station_params p = params();
+    p.max_dropout = 0.05;
+    station *st = station_create(&p);
+    scene s = base_scene();
+    s.hidden_station = 1;
+    s.hidden_until = 0.2;
+    collected c = {0};
+    run_in_order(st, &s, 3 * period(&s), 250, 200, &c);
+    assert_int_equal(c.n, 3);
+    for (int i = 0; i < 3; i++)
+        assert_int_equal(c.ev[i].kind, STATION_EVENT_PAIR);
+    assert_true(c.ev[1].pair.t_start >= T0 + (int64_t)((period(&s) + 0.2) * 1e6) - 50000);
+    assert_int_equal(c.ev[1].pair.tracker_visible, c.ev[1].pair.tracker_samples);
+    station_destroy(st);
+}
+
+static void test_tracker_moved_rejected(void **state)
+{
+    (void)state;
+    station_params p = params();
+    station *st = station_create(&p);
+    scene s = base_scene();
+    s.drift_station = 2;
+    s.drift = 5.0; /* 5 mm/s: 2.5 mm over a window, spread > 1 */
+    collected c = {0};
+    run_in_order(st, &s, 4 * period(&s), 250, 200, &c);
+    assert_int_equal(c.n, 4);
+    assert_int_equal(c.ev[2].kind, STATION_EVENT_REJECTED);
+    assert_int_equal(c.ev[2].reason, STATION_REJECT_MOVED);
+    assert_non_null(strstr(c.ev[2].message, "position spread"));
+    assert_int_equal(c.ev[3].kind, STATION_EVENT_PAIR);
+    station_stats ss;
+    station_get_stats(st, &ss);
+    assert_int_equal(ss.rejected_moved, 1);
+    station_destroy(st);
+}
+
+static void test_tracker_silent_rejected_after_latency(void **state)
+{
+    (void)state;
+    station_params p = params();
+    station *st = station_create(&p);
+    scene s = base_scene();
+    collected c = {0};
+    /* Only joints: every station waits max_latency for the tracker, then is judged hidden. */
+    for (double t = 0; t < 2 * period(&s); t += 1.0 / 250) {
+        joint_sample js;
+        joint_sample_at(&s, t, &js);
+        station_add_joints(st, &js, NOW);
+        drain(st, &c);
+    }
+    assert_int_equal(c.n, 2);
+    assert_int_equal(c.ev[0].reason, STATION_REJECT_HIDDEN);
+    assert_non_null(strstr(c.ev[0].message, "0 of 0"));
+    station_destroy(st);
+}
+
+/* Pairing is by utime: joints arriving long before the tracker (a whole station and the motion
+ * after it), or tracker long before joints, give the very same pairs as in-order arrival. */
+static void test_out_of_order_arrival(void **state)
+{
+    (void)state;
+    station_params p = params();
+    p.max_latency_s = 5.0; /* a lagging stream is waited for */
+    scene s = base_scene();
+    s.pos_noise = 0; /* identical samples in both runs */
+    s.rot_noise = 0;
+
+    station *ref = station_create(&p);
+    collected a = {0};
+    run_in_order(ref, &s, 3 * period(&s), 250, 200, &a);
+    assert_int_equal(a.n, 3);
+
+    for (int variant = 0; variant < 2; variant++) {
+        station *st = station_create(&p);
+        collected b = {0};
+        double lag = 1.3; /* seconds the later stream lags: more than a station */
+        double tj = 0, tt = 0, end = 3 * period(&s);
+        while (tj < end || tt < end) {
+            /* Arrival order: the leading stream's sample at t goes first while the lagging
+             * stream's next sample is older than t - lag. */
+            double lead = variant == 0 ? tj : tt, lagging = variant == 0 ? tt : tj;
+            int take_lead = lead < end && (lagging >= end || lead < lagging + lag);
+            int take_joints = variant == 0 ? take_lead : !take_lead;
+            if (take_joints) {
+                joint_sample js;
+                joint_sample_at(&s, tj, &js);
+                assert_int_equal(station_add_joints(st, &js, NOW), 0);
+                tj += 1.0 / 250;
+            } else {
+                tracker_sample ts;
+                tracker_at(&s, tt, &ts);
+                assert_int_equal(station_add_tracker(st, &ts, NOW), 0);
+                tt += 1.0 / 200;
+            }
+            drain(st, &b);
+        }
+        assert_int_equal(b.n, a.n);
+        for (int i = 0; i < a.n; i++) {
+            if (b.ev[i].kind != STATION_EVENT_PAIR)
+                fail_msg("variant %d event %d: %s window %lld..%lld ref %lld..%lld", variant, i,
+                         b.ev[i].message, (long long)(b.ev[i].pair.t_start - T0),
+                         (long long)(b.ev[i].pair.t_end - T0),
+                         (long long)(a.ev[i].pair.t_start - T0),
+                         (long long)(a.ev[i].pair.t_end - T0));
+            assert_int_equal(b.ev[i].pair.t_start, a.ev[i].pair.t_start);
+            assert_int_equal(b.ev[i].pair.tracker_samples, a.ev[i].pair.tracker_samples);
+            for (int k = 0; k < 3; k++)
+                assert_near(b.ev[i].pair.position[k], a.ev[i].pair.position[k], 1e-9);
+            assert_true(station_quat_angle(b.ev[i].pair.orientation, a.ev[i].pair.orientation) <
+                        1e-9);
+        }
+        station_destroy(st);
+    }
+    station_destroy(ref);
+}
+
+static void test_bad_timestamps_dropped(void **state)
+{
+    (void)state;
+    station_params p = params();
+    station *st = station_create(&p);
+    scene s = base_scene();
+    joint_sample js;
+    tracker_sample ts;
+    joint_sample_at(&s, 0.5, &js);
+    assert_int_equal(station_add_joints(st, &js, NOW), 0);
+    joint_sample_at(&s, 0.4, &js); /* backwards */
+    assert_int_equal(station_add_joints(st, &js, NOW), -1);
+    joint_sample_at(&s, 0.5, &js); /* repeated */
+    assert_int_equal(station_add_joints(st, &js, NOW), -1);
+    tracker_at(&s, 0.5, &ts);
+    assert_int_equal(station_add_tracker(st, &ts, NOW), 0);
+    tracker_at(&s, 0.1, &ts);
+    assert_int_equal(station_add_tracker(st, &ts, NOW), -1);
+    /* Far in the future: 10 s ahead of the host clock (max_future 1 s). */
+    joint_sample_at(&s, 0.6, &js);
+    assert_int_equal(station_add_joints(st, &js, js.utime - 10000000), -1);
+    tracker_at(&s, 0.6, &ts);
+    assert_int_equal(station_add_tracker(st, &ts, ts.utime - 10000000), -1);
+    /* ... but 0.5 s ahead is fine. */
+    assert_int_equal(station_add_tracker(st, &ts, ts.utime - 500000), 0);
+    /* A different joint count in the same stream. */
+    joint_sample_at(&s, 0.7, &js);
+    js.num_joints = 5;
+    assert_int_equal(station_add_joints(st, &js, NOW), -1);
+    station_stats ss;
+    station_get_stats(st, &ss);
+    assert_int_equal(ss.dropped_backwards, 3);
+    assert_int_equal(ss.dropped_future, 2);
+    assert_int_equal(ss.dropped_joints, 1);
+    station_destroy(st);
+}
+
+static void test_capture_command(void **state)
+{
+    (void)state;
+    station_params p = params();
+    p.auto_detect = 0;
+    station *st = station_create(&p);
+    scene s = base_scene();
+    collected c = {0};
+    station_capture(st); /* nothing yet */
+    drain(st, &c);
+    assert_int_equal(c.n, 1);
+    assert_int_equal(c.ev[0].reason, STATION_REJECT_NO_DATA);
+    /* Up to the middle of station 0's dwell (still): no automatic pair. */
+    run_in_order(st, &s, 0.8, 250, 200, &c);
+    assert_int_equal(c.n, 1);
+    station_capture(st);
+    drain(st, &c);
+    assert_int_equal(c.n, 2);
+    assert_int_equal(c.ev[1].kind, STATION_EVENT_PAIR);
+    assert_int_equal(c.ev[1].by_command, 1);
+    double q[NJ];
+    station_q(0, q);
+    assert_near(c.ev[1].pair.q[2], q[2], 1e-12);
+    /* While moving the capture is refused. */
+    station *st2 = station_create(&p);
+    collected c2 = {0};
+    run_in_order(st2, &s, s.dwell + s.move / 2, 250, 200, &c2);
+    station_capture(st2);
+    drain(st2, &c2);
+    assert_int_equal(c2.n, 1);
+    assert_int_equal(c2.ev[0].reason, STATION_REJECT_MOVING);
+    assert_non_null(strstr(c2.ev[0].message, "robot moving"));
+    station_destroy(st2);
+    station_destroy(st);
+}
+
+static void test_so3_mean_exact(void **state)
+{
+    (void)state;
+    /* R0 Exp(+w_k), R0 Exp(-w_k): the mean is R0, and the sign of each quaternion is arbitrary. */
+    double r0[4];
+    double w0[3] = {2.5, -0.7, 1.1}; /* a large rotation (143 deg): no small-angle shortcut */
+    quat_from_rotvec(w0, r0);
+    double q[20][4];
+    for (int k = 0; k < 10; k++) {
+        double w[3] = {0.01 * sin(k), 0.02 * cos(3 * k), 0.015 * sin(2 * k + 1)};
+        double mw[3] = {-w[0], -w[1], -w[2]}, d[4];
+        quat_from_rotvec(w, d);
+        quat_mul(r0, d, q[2 * k]);
+        quat_from_rotvec(mw, d);
+        quat_mul(r0, d, q[2 * k + 1]);
+        if (k % 3 == 0)
+            for (int i = 0; i < 4; i++)
+                q[2 * k][i] = -q[2 * k][i];
+    }
+    double m[4];
+    station_quat_mean((const double(*)[4])q, 20, m);
+    /* Symmetric perturbations: the chordal mean equals R0 up to O(|w|^4) ~ 1e-9. */
+    assert_true(station_quat_angle(m, r0) < 1e-8);
+    assert_true(m[0] >= 0);
+    double norm = sqrt(m[0] * m[0] + m[1] * m[1] + m[2] * m[2] + m[3] * m[3]);
+    assert_near(norm, 1.0, 1e-12);
+    /* A naive component average would be ruined by the flipped signs. */
+    double naive[4] = {0};
+    for (int k = 0; k < 20; k++)
+        for (int i = 0; i < 4; i++)
+            naive[i] += q[k][i] / 20;
+    double nn =
+        sqrt(naive[0] * naive[0] + naive[1] * naive[1] + naive[2] * naive[2] + naive[3] * naive[3]);
+    for (int i = 0; i < 4; i++)
+        naive[i] /= nn;
+    assert_true(station_quat_angle(naive, r0) > 1e-3 || nn < 0.9);
+    /* One sample: itself. Angle helper on known rotations. */
+    station_quat_mean((const double(*)[4])q, 1, m);
+    assert_true(station_quat_angle(m, q[0]) < 1e-12);
+    double a[4] = {1, 0, 0, 0}, wz[3] = {0, 0, 0.3}, b[4];
+    quat_from_rotvec(wz, b);
+    assert_near(station_quat_angle(a, b), 0.3, 1e-12);
+    for (int i = 0; i < 4; i++)
+        b[i] = -b[i];
+    assert_near(station_quat_angle(a, b), 0.3, 1e-12);
+}
+
+/* Averaging N samples cuts white noise by sqrt(N), in rotation and in position. */
+static void test_sqrt_n_noise_reduction(void **state)
+{
+    (void)state;
+    const int trials = 400, n = 100;
+    const double sigma = 0.002; /* rad per axis */
+    double r0[4], w0[3] = {0.4, 1.2, -0.8};
+    quat_from_rotvec(w0, r0);
+    double single2 = 0, mean2 = 0;
+    static double q[100][4];
+    for (int t = 0; t < trials; t++) {
+        for (int i = 0; i < n; i++) {
+            double w[3] = {sigma * gauss(), sigma * gauss(), sigma * gauss()}, d[4];
+            quat_from_rotvec(w, d);
+            quat_mul(r0, d, q[i]);
+        }
+        double e1 = station_quat_angle(q[0], r0);
+        double m[4];
+        station_quat_mean((const double(*)[4])q, n, m);
+        double em = station_quat_angle(m, r0);
+        single2 += e1 * e1;
+        mean2 += em * em;
+    }
+    double ratio = sqrt(single2 / mean2);
+    print_message("rotation: rms error single %.3g rad, mean of %d %.3g rad, ratio %.2f\n",
+                  sqrt(single2 / trials), n, sqrt(mean2 / trials), ratio);
+    assert_in_range((long)(ratio * 10), 85, 115); /* sqrt(100) = 10, +-15 % */
+
+    /* The whole detector path: position noise of averaged pairs vs single samples. */
+    station_params p = params();
+    p.spread_pos = 100;
+    scene s = base_scene();
+    s.pos_noise = 0.2;
+    s.rot_noise = 0;
+    station *st = station_create(&p);
+    collected c = {0};
+    run_in_order(st, &s, 20 * period(&s), 250, 200, &c);
+    assert_int_equal(c.n, 20);
+    double e2 = 0;
+    for (int k = 0; k < c.n; k++) {
+        double tp[3], tq[4];
+        true_pose(k, tp, tq);
+        for (int i = 0; i < 3; i++)
+            e2 += pow(c.ev[k].pair.position[i] - tp[i], 2);
+    }
+    double pair_sigma = sqrt(e2 / (3.0 * c.n));
+    double expect = 0.2 / sqrt(c.ev[0].pair.tracker_visible);
+    print_message("position: sigma single 0.2, averaged pairs %.4f (expected %.4f)\n", pair_sigma,
+                  expect);
+    assert_true(pair_sigma < 1.4 * expect && pair_sigma > 0.6 * expect);
+    station_destroy(st);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_still_stations_give_pairs),
+        cmocka_unit_test(test_moving_robot_gives_nothing),
+        cmocka_unit_test(test_hidden_tracker_rejected),
+        cmocka_unit_test(test_brief_occlusion_retried),
+        cmocka_unit_test(test_tracker_moved_rejected),
+        cmocka_unit_test(test_tracker_silent_rejected_after_latency),
+        cmocka_unit_test(test_out_of_order_arrival),
+        cmocka_unit_test(test_bad_timestamps_dropped),
+        cmocka_unit_test(test_capture_command),
+        cmocka_unit_test(test_so3_mean_exact),
+        cmocka_unit_test(test_sqrt_n_noise_reduction),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
