@@ -8,3 +8,12 @@ add_dependencies(test_ndi_driver axyb-sim-ndi)
 axyb_add_test(NAME test_ndi_bridge SOURCES test_ndi_bridge.c proc.c
               LIBS axyb_lcmtypes PkgConfig::JANSSON m LABELS drivers TIMEOUT 120)
 add_dependencies(test_ndi_bridge axyb-sim-ndi axyb-bridge)
+
+# The daemon with an ndi tracker input (needs axybd and the system-test helpers).
+if(TARGET axybd)
+  axyb_add_test(NAME test_ndi_daemon
+                SOURCES test_ndi_daemon.c proc.c ${PROJECT_SOURCE_DIR}/tests/system/syshelp.c
+                LIBS axyb_simcell axyb_formats axyb_lcmtypes LABELS drivers TIMEOUT 120)
+  target_include_directories(test_ndi_daemon PRIVATE ${PROJECT_SOURCE_DIR}/tests/system)
+  add_dependencies(test_ndi_daemon axybd axyb-sim-ndi axyb-sim-cell)
+endif()
