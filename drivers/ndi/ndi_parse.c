@@ -271,7 +271,10 @@ size_t ndi_format_tx_body(const ndi_tracking *tr, char *out, size_t cap)
         const ndi_handle_data *h = &tr->h[k];
         p += sprintf(p, "%02X", h->handle & 0xFF);
         if (h->status == NDI_HANDLE_DISABLED) {
-            p += sprintf(p, "DISABLED\n");
+            if (h->has_frame)
+                p += sprintf(p, "DISABLED%08X%08X\n", (unsigned)h->port_status, (unsigned)h->frame);
+            else
+                p += sprintf(p, "DISABLED\n");
             continue;
         }
         if (h->status == NDI_HANDLE_MISSING) {

@@ -17,3 +17,11 @@ if(TARGET axybd)
   target_include_directories(test_ndi_daemon PRIVATE ${PROJECT_SOURCE_DIR}/tests/system)
   add_dependencies(test_ndi_daemon axybd axyb-sim-ndi axyb-sim-cell)
 endif()
+
+# libFuzzer targets (-DAXYB_FUZZ=ON with clang): seeds in tests/fuzz/corpus/fuzz_ndi_{tx,bx}/.
+axyb_add_fuzzer(NAME fuzz_ndi_tx SOURCES fuzz_ndi.c LIBS axyb_driver_ndi)
+axyb_add_fuzzer(NAME fuzz_ndi_bx SOURCES fuzz_ndi.c LIBS axyb_driver_ndi)
+if(AXYB_FUZZ)
+  target_compile_definitions(fuzz_ndi_tx PRIVATE FUZZ_BINARY=0)
+  target_compile_definitions(fuzz_ndi_bx PRIVATE FUZZ_BINARY=1)
+endif()
