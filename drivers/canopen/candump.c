@@ -81,8 +81,13 @@ int candump_parse_line(const char *s, size_t n, candump_record *out, char *err, 
     while (i < n && is_blank(s[i]))
         i++;
     size_t n0 = i;
-    while (i < n && !is_blank(s[i]))
+    while (i < n && !is_blank(s[i])) {
+        /* A NUL or control byte would make the name read back differently (found by fuzzing). */
+        if ((unsigned char)s[i] < 0x20 || s[i] == 0x7f)
+            FAIL("column %zu: control character 0x%02X in the interface name", i + 1,
+                 (unsigned)(unsigned char)s[i]);
         i++;
+    }
     if (i == n0)
         FAIL("column %zu: expected an interface name", n0 + 1);
     if (i == n)

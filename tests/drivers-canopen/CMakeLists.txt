@@ -23,3 +23,6 @@ if(TARGET axyb-sim-can AND TARGET axyb-bridge)
                 LIBS axyb_simcell axyb_lcmtypes PkgConfig::JANSSON LABELS drivers TIMEOUT 120)
   add_dependencies(test_canopen_bridge axyb-sim-can axyb-bridge)
 endif()
+# libFuzzer targets (-DAXYB_FUZZ=ON under clang); seeds in tests/fuzz/corpus/<name>/.
+axyb_add_fuzzer(NAME fuzz_candump SOURCES fuzz_candump.c LIBS axyb_driver_canopen)
+axyb_add_fuzzer(NAME fuzz_canopen_frame SOURCES fuzz_canopen_frame.c LIBS axyb_driver_canopen)

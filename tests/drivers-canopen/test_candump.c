@@ -129,6 +129,16 @@ static void test_malformed_lines(void **state)
         assert_int_equal(rc, CANDUMP_ERROR);
         assert_non_null(strstr(err, cases[k].msg));
     }
+    /* regression (fuzz_candump): NUL bytes inside the interface name used to be accepted, so
+     * the writer printed a shorter name than was parsed */
+    static const char nul_name[] = "(17000.123456) can\0\0\0\0\0000 181#0102030405060708\n";
+    {
+        candump_record r;
+        char err[160] = "";
+        assert_int_equal(candump_parse_line(nul_name, sizeof nul_name - 1, &r, err, sizeof err),
+                         CANDUMP_ERROR);
+        assert_string_equal(err, "column 19: control character 0x00 in the interface name");
+    }
     /* not NUL-terminated input: the parser reads only len bytes */
     char buf[32];
     memcpy(buf, "(1.000000) can0 181#0102", 24);
