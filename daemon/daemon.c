@@ -61,6 +61,7 @@ typedef struct axybd {
     uint64_t ping_period;
     char last_error[512];
     char notified_status[128];
+    inputs_counters logged; /* counters at the last log line about bad input */
     int save_failed;
 
     /* debug: SIGUSR1 stalls the loop this long when AXYBD_DEBUG_STALL_MS is set */
@@ -199,6 +200,19 @@ static void publish_status(axybd *d, int64_t now)
         logf_("%s: publish failed", d->cfg.status_channel);
     d->tracker_count = d->joints_count = 0;
     d->status_last_mono = now;
+
+    /* One line per second at most about bad input, by kind. */
+    const inputs_counters *o = &d->logged;
+    if (ic.invalid_nan != o->invalid_nan || ic.invalid_quaternion != o->invalid_quaternion ||
+        ic.invalid_joint_count != o->invalid_joint_count || ic.invalid_other != o->invalid_other ||
+        ic.undecodable != o->undecodable) {
+        logf_("dropped input: nan %llu, quaternion %llu, joint count %llu, other %llu, "
+              "undecodable %llu (totals); last: %s",
+              (unsigned long long)ic.invalid_nan, (unsigned long long)ic.invalid_quaternion,
+              (unsigned long long)ic.invalid_joint_count, (unsigned long long)ic.invalid_other,
+              (unsigned long long)ic.undecodable, ic.last_error);
+        d->logged = ic;
+    }
 
     char st[128];
     snprintf(st, sizeof st, "STATUS=%s, %d pairs", m.state, m.pairs);

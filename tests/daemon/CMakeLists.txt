@@ -7,3 +7,14 @@ endif()
 axyb_add_test(NAME daemon_config SOURCES test_config.c LIBS axybd_core LABELS daemon TIMEOUT 30)
 axyb_add_test(NAME daemon_station SOURCES test_station.c LIBS axybd_core LABELS daemon TIMEOUT 60)
 axyb_add_test(NAME daemon_store SOURCES test_store.c LIBS axybd_core LABELS daemon TIMEOUT 30)
+
+# The real binary over real LCM; each test has its own udpm port (78xx).
+add_library(axybd_harness STATIC harness.c)
+target_include_directories(axybd_harness PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMOCKA_INCLUDE_DIR})
+target_compile_definitions(axybd_harness PRIVATE AXYB_BINARY_DIR="${PROJECT_BINARY_DIR}")
+target_link_libraries(axybd_harness PUBLIC axyb axyb_lcmtypes PkgConfig::LCM ${CMOCKA_LIBRARY} m)
+foreach(t restart notify invalid)
+  axyb_add_test(NAME daemon_${t} SOURCES test_${t}.c LIBS axybd_harness axyb_formats
+                LABELS daemon TIMEOUT 90)
+  add_dependencies(daemon_${t} axybd)
+endforeach()

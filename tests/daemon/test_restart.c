@@ -1,0 +1,170 @@
+/* kill -9 during collection, then restart: every pair collected before is still there, the
+ * calibration is republished, and collection goes on. Real axybd, real LCM on loopback. Also
+ * the command channel (enabled here): drop a pair, capture, save; and SIGHUP keeps the pairs. */
+#include <math.h>
+#include <setjmp.h>
+#include <signal.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmocka.h>
+
+#include "axyb/formats.h"
+#include "axyb_command_t.h"
+#include "harness.h"
+
+#define PORT 7811
+
+static int count_pairs_on_disk(const harness *h)
+{
+    char path[256];
+    snprintf(path, sizeof path, "%s/pairs.json", h->state);
+    FILE *f = fopen(path, "r");
+    if (f == NULL)
+        return -1;
+    char buf[1 << 16];
+    size_t n = fread(buf, 1, sizeof buf - 1, f);
+    fclose(f);
+    buf[n] = '\0';
+    int count = 0;
+    for (char *p = buf; (p = strstr(p, "\"t_start\"")) != NULL; p++)
+        count++;
+    return count;
+}
+
+static void check_truth(const harness *h)
+{
+    assert_non_null(h->calibration);
+    assert_int_equal(h->calibration->status, AXYB_CALIBRATION_T_STATUS_OK);
+    const axyb_pose_t *tool = &h->calibration->tool_in_flange;
+    const axyb_pose_t *base = &h->calibration->base_in_world;
+    for (int i = 0; i < 3; i++) {
+        if (fabs(tool->position[i] - h->tool_in_flange.t[i]) > 0.05 ||
+            fabs(base->position[i] - h->base_in_world.t[i]) > 0.05)
+            fail_msg("calibration off the truth: tool %g vs %g, base %g vs %g", tool->position[i],
+                     h->tool_in_flange.t[i], base->position[i], h->base_in_world.t[i]);
+    }
+}
+
+static void send_command(harness *h, int8_t cmd, int index)
+{
+    axyb_command_t c = {.utime = 1, .command = cmd, .pair_index = index};
+    assert_int_equal(axyb_command_t_publish(h->lcm, "AXYB_COMMAND", &c), 0);
+}
+
+static void test_kill9_restart_keeps_pairs(void **state)
+{
+    (void)state;
+    harness h;
+    h_init(&h, PORT, "[commands]\nenabled = true\n");
+    h_spawn(&h, NULL);
+    assert_int_equal(h_wait_status(&h, 5000), 0);
+    for (int k = 0; k < 5; k++)
+        h_station(&h, k, 0.6, 0.3, 200);
+    assert_int_equal(h_wait_pairs(&h, 5, 5000), 0);
+    assert_int_equal(h.status->pairs, 5);
+    h_pump(&h, 300);
+    assert_true(h.calibrations >= 1);
+    check_truth(&h);
+
+    /* In the middle of the next station: kill -9. */
+    h_station(&h, 5, 0.15, 0, 200);
+    int st = h_stop(&h, SIGKILL);
+    assert_true(WIFSIGNALED(st) && WTERMSIG(st) == SIGKILL);
+    assert_int_equal(count_pairs_on_disk(&h), 5);
+
+    /* Restart: the pairs are back before anything new arrives, and the calibration with them. */
+    h.calibrations = 0;
+    axyb_daemon_status_t_destroy(h.status);
+    h.status = NULL;
+    h_spawn(&h, NULL);
+    assert_int_equal(h_wait_status(&h, 5000), 0);
+    assert_int_equal(h.status->pairs, 5);
+    h_pump(&h, 200);
+    assert_true(h.calibrations >= 1);
+    check_truth(&h);
+    assert_string_equal(h.status->state, "calibrated");
+
+    /* Collection goes on where it stopped. */
+    h_station(&h, 6, 0.6, 0.3, 200);
+    assert_int_equal(h_wait_pairs(&h, 6, 5000), 0);
+
+    /* Commands: drop pair 0, then the daemon re-solves with 5 pairs. */
+    h.calibrations = 0;
+    send_command(&h, AXYB_COMMAND_T_DROP_PAIR, 0);
+    h_pump(&h, 300);
+    assert_true(h.calibrations >= 1);
+    assert_int_equal(h.calibration->num_pairs, 5);
+    assert_int_equal(count_pairs_on_disk(&h), 5);
+    send_command(&h, AXYB_COMMAND_T_DROP_PAIR, 99); /* no such pair: refused, named in status */
+    h_pump(&h, 1200);
+    assert_int_equal(h.status->pairs, 5);
+    assert_non_null(strstr(h.status->last_error, "drop pair 99"));
+
+    /* SIGHUP reloads the config and keeps the pairs. */
+    kill(h.pid, SIGHUP);
+    h_pump(&h, 300);
+    assert_int_equal(h_wait_status(&h, 3000), 0);
+    assert_int_equal(h.status->pairs, 5);
+
+    /* Clean exit on SIGTERM, calibration.json in place for robot programs. */
+    st = h_stop(&h, SIGTERM);
+    assert_true(WIFEXITED(st) && WEXITSTATUS(st) == 0);
+    assert_int_equal(count_pairs_on_disk(&h), 5);
+    char path[256];
+    snprintf(path, sizeof path, "%s/calibration.json", h.state);
+    FILE *f = fopen(path, "r");
+    assert_non_null(f);
+    char buf[1 << 16];
+    size_t n = fread(buf, 1, sizeof buf - 1, f);
+    fclose(f);
+    buf[n] = '\0';
+    axyb_transform tool, base;
+    axyb_error e;
+    assert_int_equal(axyb_calibration_parse(buf, n, &tool, &base, &e), AXYB_OK);
+    for (int i = 0; i < 3; i++) {
+        assert_true(fabs(tool.t[i] - h.tool_in_flange.t[i]) < 0.05);
+        assert_true(fabs(base.t[i] - h.base_in_world.t[i]) < 0.05);
+    }
+    h_cleanup(&h);
+}
+
+static void test_capture_command_mode(void **state)
+{
+    (void)state;
+    harness h;
+    h_init(&h, PORT + 1,
+           "[commands]\nenabled = true\n[station]\nauto_detect = false\n"); /* duplicate section */
+    /* Sections may not repeat keys, but a second [station] header with new keys is fine. */
+    h_spawn(&h, NULL);
+    assert_int_equal(h_wait_status(&h, 5000), 0);
+    h_station(&h, 0, 0.6, 0.3, 200);
+    h_pump(&h, 300);
+    h_wait_status(&h, 1500);
+    assert_int_equal(h.status->pairs, 0); /* no automatic stations */
+    h_station(&h, 1, 0.6, 0, 200);        /* robot standing at station 1 */
+    send_command(&h, AXYB_COMMAND_T_CAPTURE, 0);
+    assert_int_equal(h_wait_pairs(&h, 1, 3000), 0);
+    send_command(&h, AXYB_COMMAND_T_RESET, 0);
+    h_pump(&h, 200);
+    h_wait_status(&h, 1500);
+    assert_int_equal(h.status->pairs, 0);
+    int st = h_stop(&h, SIGTERM);
+    assert_true(WIFEXITED(st) && WEXITSTATUS(st) == 0);
+    h_cleanup(&h);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_kill9_restart_keeps_pairs),
+        cmocka_unit_test(test_capture_command_mode),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
