@@ -59,9 +59,11 @@ static long hex4(const uint8_t *p)
 size_t ndi_lexer_feed(ndi_lexer *lx, const void *data, size_t n)
 {
     if (lx->pos > 0) {
+        /* scan may lag pos (it is only meaningful inside a text run): never let it wrap. */
+        size_t scan = lx->scan > lx->pos ? lx->scan - lx->pos : 0;
         memmove(lx->buf, lx->buf + lx->pos, lx->len - lx->pos);
         lx->len -= lx->pos;
-        lx->scan -= lx->pos;
+        lx->scan = scan;
         lx->pos = 0;
     }
     size_t room = BUF_SIZE - lx->len;

@@ -280,6 +280,35 @@ static void test_phsr(void **state)
     assert_int_equal(ndi_baud_code(4800), -1);
 }
 
+/* Fuzzer-found (fuzz_ndi_tx): a lone C4 skipped as garbage left the CR search index behind
+ * the consumed position, and the next feed's compaction wrapped it around. Replays the input
+ * the way the fuzzer does (chunk size from the first byte). */
+static void test_regression_scan_wrap(void **state)
+{
+    (void)state;
+    FILE *f = fopen(AXYB_SOURCE_DIR "/tests/fuzz/corpus/fuzz_ndi_tx/regression_scan_wrap", "rb");
+    assert_non_null(f);
+    uint8_t d[4096];
+    size_t n = fread(d, 1, sizeof d, f);
+    fclose(f);
+    assert_true(n > 1);
+    size_t chunk = (size_t)(d[0] % 64) + 1;
+    ndi_lexer *lx = ndi_lexer_create();
+    ndi_frame fr;
+    for (size_t off = 1; off < n;) {
+        size_t k = n - off < chunk ? n - off : chunk;
+        off += ndi_lexer_feed(lx, d + off, k);
+        while (ndi_lexer_next(lx, &fr) == 1)
+            assert_true(fr.len < n);
+    }
+    ndi_lexer_flush(lx);
+    ndi_lexer_stats st;
+    ndi_lexer_stats_get(lx, &st);
+    assert_true(st.garbage <= n);
+    assert_true(st.garbage > 0);
+    ndi_lexer_destroy(lx);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -292,6 +321,7 @@ int main(void)
         cmocka_unit_test(test_stream_damage),
         cmocka_unit_test(test_truncated_then_valid_text),
         cmocka_unit_test(test_phsr),
+        cmocka_unit_test(test_regression_scan_wrap),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
