@@ -55,10 +55,17 @@ double quat_angle(const Eigen::Vector4d &p, const Eigen::Vector4d &q)
 }
 
 struct Rel {
-    double beta; // relative angle in [0, pi]
-    Vec3 axis;   // unit (meaningful when beta > kAngleEps)
+    Vec3 axis;   // unit (meaningful when moving)
+    bool moving; // beta > kAngleEps
     bool half;   // beta within kAngleEps of pi
 };
+
+// sin^2 of the angle between the lines of unit u and v: monotone on [0, pi/2] and, through the
+// cross product, accurate for small angles; cheaper than an atan2 per comparison.
+double line_key(const Vec3 &u, const Vec3 &v)
+{
+    return u.cross(v).squaredNorm();
+}
 
 // A half-turn ambiguity about u: every relative rotation is about u, or a half-turn about an axis
 // perpendicular to u, and at least one is the latter. Then Rot(u, pi) commutes with all of them
@@ -67,7 +74,7 @@ bool half_turn_ambiguity(const std::vector<Rel> &rel, const Vec3 &u)
 {
     bool any_perp = false;
     for (const Rel &r : rel) {
-        if (r.beta <= kAngleEps)
+        if (!r.moving)
             continue;
         const double ang = line_angle(r.axis, u);
         if (ang <= kAxisEps)
@@ -96,7 +103,26 @@ int count_distinct(const std::vector<Eigen::Vector4d> &q)
         c[i] = q[i][k] < 0.0 ? Eigen::Vector4d(-q[i]) : q[i];
         key[i] = {c[i].dot(dir), i};
     }
-    std::sort(key.begin(), key.end());
+    // Bucket (counting) sort on the key, then insertion sort of the nearly sorted result:
+    // O(m) expected instead of O(m log m).
+    {
+        std::vector<std::size_t> count(m + 1, 0);
+        auto bucket = [m](double k) {
+            const double u = 0.5 * (k + 1.0) * (double)m;
+            return u <= 0.0 ? std::size_t{0} : std::min(m - 1, (std::size_t)u);
+        };
+        for (const auto &k : key)
+            ++count[bucket(k.first) + 1];
+        for (std::size_t b = 0; b < m; ++b)
+            count[b + 1] += count[b];
+        std::vector<std::pair<double, std::size_t>> sorted(m);
+        for (const auto &k : key)
+            sorted[count[bucket(k.first)]++] = k;
+        for (std::size_t i = 1; i < m; ++i)
+            for (std::size_t j = i; j > 0 && sorted[j] < sorted[j - 1]; --j)
+                std::swap(sorted[j], sorted[j - 1]);
+        key.swap(sorted);
+    }
     std::vector<std::size_t> reps; // in increasing key order
     for (std::size_t s = 0; s < m; ++s) {
         const std::size_t i = key[s].second;
@@ -137,34 +163,49 @@ axyb_status check_pairs(const axyb_pair *pairs, std::size_t m, axyb_diagnostics 
     }
     d.distinct_rotations = count_distinct(q);
 
-    // Relative rotations to pair 0, (27a).
+    // Relative rotations to pair 0, (27a). beta = 2 atan2(|v|, |w|) is monotone in
+    // |v| / (|v| + |w|), so only the extremes need an atan2; "moving" and "half" compare |v| and
+    // |w| against tan(kAngleEps / 2).
     std::vector<Rel> rel;
     rel.reserve(m);
-    d.min_rel_angle = m > 1 ? INFINITY : 0.0;
-    d.max_rel_angle = 0.0;
-    const Eigen::Quaterniond a0(q.empty() ? 1.0 : q[0][0], m ? q[0][1] : 0, m ? q[0][2] : 0,
+    const double te = std::tan(0.5 * kAngleEps);
+    const Eigen::Quaterniond a0(m ? q[0][0] : 1.0, m ? q[0][1] : 0, m ? q[0][2] : 0,
                                 m ? q[0][3] : 0);
     int moving = 0;
+    bool any_half = false;
+    double kmin = INFINITY, kmax = -INFINITY;
+    std::size_t imin = 0, imax = 0;
+    std::vector<Eigen::Vector2d> nw(m);
     for (std::size_t i = 1; i < m; ++i) {
         const Eigen::Quaterniond r =
             a0.conjugate() * Eigen::Quaterniond(q[i][0], q[i][1], q[i][2], q[i][3]);
-        const double n = r.vec().norm();
+        const double n = r.vec().norm(), w = std::fabs(r.w());
+        nw[i] = Eigen::Vector2d(n, w);
         Rel x;
-        x.beta = 2.0 * std::atan2(n, std::fabs(r.w()));
         x.axis = n > 0.0 ? Vec3(r.vec() / n) : Vec3::UnitX();
-        x.half = M_PI - x.beta <= kAngleEps;
-        d.min_rel_angle = std::min(d.min_rel_angle, x.beta);
-        d.max_rel_angle = std::max(d.max_rel_angle, x.beta);
-        if (x.beta > kAngleEps)
-            ++moving;
+        x.moving = n > te * w;
+        x.half = w <= te * n;
+        const double k = n / (n + w);
+        if (k < kmin) {
+            kmin = k;
+            imin = i;
+        }
+        if (k > kmax) {
+            kmax = k;
+            imax = i;
+        }
+        moving += x.moving;
+        any_half = any_half || x.half;
         rel.push_back(x);
     }
+    d.min_rel_angle = m > 1 ? 2.0 * std::atan2(nw[imin][0], nw[imin][1]) : 0.0;
+    d.max_rel_angle = m > 1 ? 2.0 * std::atan2(nw[imax][0], nw[imax][1]) : 0.0;
 
-    // Axis spread, two sweeps.
+    // Axis spread, two sweeps on sin^2 of the line angle; atan2 only for the result.
     d.max_axis_spread = 0.0;
     const Rel *first = nullptr;
     for (const Rel &r : rel)
-        if (r.beta > kAngleEps) {
+        if (r.moving) {
             first = &r;
             break;
         }
@@ -172,24 +213,28 @@ axyb_status check_pairs(const axyb_pair *pairs, std::size_t m, axyb_diagnostics 
         const Rel *far = first;
         double best = 0.0;
         for (const Rel &r : rel)
-            if (r.beta > kAngleEps && line_angle(r.axis, first->axis) > best) {
-                best = line_angle(r.axis, first->axis);
+            if (r.moving && line_key(r.axis, first->axis) > best) {
+                best = line_key(r.axis, first->axis);
                 far = &r;
             }
+        const Rel *far2 = far;
         double best2 = 0.0;
         for (const Rel &r : rel)
-            if (r.beta > kAngleEps)
-                best2 = std::max(best2, line_angle(r.axis, far->axis));
-        d.max_axis_spread = std::max(best, best2);
+            if (r.moving && line_key(r.axis, far->axis) > best2) {
+                best2 = line_key(r.axis, far->axis);
+                far2 = &r;
+            }
+        d.max_axis_spread =
+            std::max(line_angle(far->axis, first->axis), line_angle(far2->axis, far->axis));
     }
 
     // Half-turn ambiguity candidates: the axis of a generic relative rotation if there is one;
     // else (all half-turns) the first axis, the first non-parallel one, and their common normal.
     bool half_turn = false;
-    if (first != nullptr && d.max_axis_spread > kAxisEps) {
+    if (any_half && first != nullptr && d.max_axis_spread > kAxisEps) {
         const Rel *generic = nullptr;
         for (const Rel &r : rel)
-            if (r.beta > kAngleEps && !r.half) {
+            if (r.moving && !r.half) {
                 generic = &r;
                 break;
             }
@@ -198,7 +243,7 @@ axyb_status check_pairs(const axyb_pair *pairs, std::size_t m, axyb_diagnostics 
         } else {
             const Rel *other = nullptr;
             for (const Rel &r : rel)
-                if (r.beta > kAngleEps && line_angle(r.axis, first->axis) > kAxisEps) {
+                if (r.moving && line_angle(r.axis, first->axis) > kAxisEps) {
                     other = &r;
                     break;
                 }

@@ -48,12 +48,22 @@ axyb_status validate_pairs(const axyb_pair *pairs, std::size_t m, double tol, ax
 }
 
 // Residual of one pair: measured A_i against predicted Y B_i X^-1 (both T_world_tool).
+// The angle comes from |R_pred - R_meas|_F = 2 sqrt(2) sin(angle / 2): for the small residuals
+// of a solution a short asin series gives it to full precision without a libm call.
 void residual_of(const axyb_pair &p, const Pose &Y, const Pose &Xinv, double *pos, double *rot)
 {
-    const Pose A = pose_from(p.A);
-    const Pose pred = Y * pose_from(p.B) * Xinv;
-    *pos = (pred.t - A.t).norm();
-    *rot = rotation_angle(pred.R.transpose() * A.R);
+    const Mat3RowCMap RA(p.A.R), RB(p.B.R);
+    const Mat3 YB = Y.R * RB;
+    const Mat3 Rp = YB * Xinv.R;
+    const Vec3 tp = YB * Xinv.t + Y.R * Vec3(p.B.t[0], p.B.t[1], p.B.t[2]) + Y.t;
+    *pos = (tp - Vec3(p.A.t[0], p.A.t[1], p.A.t[2])).norm();
+    const double h = (Rp - RA).norm() * (0.5 * M_SQRT1_2); // sin(angle / 2)
+    if (h < 1e-2) {
+        const double h2 = h * h; // asin(h) = h + h^3/6 + 3h^5/40 + 5h^7/112 + O(h^9 < 1e-18 h)
+        *rot = 2.0 * h * (1.0 + h2 * (1.0 / 6.0 + h2 * (3.0 / 40.0 + h2 * (5.0 / 112.0))));
+    } else {
+        *rot = rotation_angle(Rp.transpose() * RA);
+    }
 }
 
 } // namespace

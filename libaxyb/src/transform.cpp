@@ -42,27 +42,31 @@ Eigen::Quaterniond quat_from_rotation(const Mat3 &R)
     double w, x, y, z;
     if (k == 0) {
         const double s = 2.0 * std::sqrt(1.0 + t); // 4w
+        const double r = 1.0 / s;
         w = 0.25 * s;
-        x = (R(2, 1) - R(1, 2)) / s;
-        y = (R(0, 2) - R(2, 0)) / s;
-        z = (R(1, 0) - R(0, 1)) / s;
+        x = (R(2, 1) - R(1, 2)) * r;
+        y = (R(0, 2) - R(2, 0)) * r;
+        z = (R(1, 0) - R(0, 1)) * r;
     } else if (k == 1) {
         const double s = 2.0 * std::sqrt(1.0 + 2.0 * R(0, 0) - t); // 4x
-        w = (R(2, 1) - R(1, 2)) / s;
+        const double r = 1.0 / s;
+        w = (R(2, 1) - R(1, 2)) * r;
         x = 0.25 * s;
-        y = (R(0, 1) + R(1, 0)) / s;
-        z = (R(0, 2) + R(2, 0)) / s;
+        y = (R(0, 1) + R(1, 0)) * r;
+        z = (R(0, 2) + R(2, 0)) * r;
     } else if (k == 2) {
         const double s = 2.0 * std::sqrt(1.0 + 2.0 * R(1, 1) - t); // 4y
-        w = (R(0, 2) - R(2, 0)) / s;
-        x = (R(0, 1) + R(1, 0)) / s;
+        const double r = 1.0 / s;
+        w = (R(0, 2) - R(2, 0)) * r;
+        x = (R(0, 1) + R(1, 0)) * r;
         y = 0.25 * s;
-        z = (R(1, 2) + R(2, 1)) / s;
+        z = (R(1, 2) + R(2, 1)) * r;
     } else {
         const double s = 2.0 * std::sqrt(1.0 + 2.0 * R(2, 2) - t); // 4z
-        w = (R(1, 0) - R(0, 1)) / s;
-        x = (R(0, 2) + R(2, 0)) / s;
-        y = (R(1, 2) + R(2, 1)) / s;
+        const double r = 1.0 / s;
+        w = (R(1, 0) - R(0, 1)) * r;
+        x = (R(0, 2) + R(2, 0)) * r;
+        y = (R(1, 2) + R(2, 1)) * r;
         z = 0.25 * s;
     }
     Eigen::Quaterniond q(w, x, y, z);

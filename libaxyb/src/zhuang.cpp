@@ -83,7 +83,9 @@ inline void g_row(const Quat &ap, const Quat &b, Eigen::Matrix<double, 3, 6> *G,
     *c = bv - (b0 / a0) * a;
 }
 
-Core core(const Data &d, const Quat &w)
+// (22)-(24) for the pairs d.idx in the frame w. `refine`: one step of iterative refinement
+// (the final solve; the first estimate that only settles signs does without).
+Core core(const Data &d, const Quat &w, bool refine)
 {
     Core out;
     Mat6 N = Mat6::Zero();
@@ -110,24 +112,27 @@ Core core(const Data &d, const Quat &w)
     const Mat6 Ninv =
         es.eigenvectors() * ev.cwiseInverse().asDiagonal() * es.eigenvectors().transpose();
     Vec6 wv = Ninv * h;
-    // One step of iterative refinement on the stacked residual C - G w.
+    // One pass: the residual C - G w for the refinement step and, from the same (unrefined) w,
+    // the sign of x0 by (17), summed with weights a0^2 (a0 * (a0 x0) = a0 (a.x + b0 y0 - b.y)).
+    const double y0u = 1.0 / std::sqrt(1.0 + wv.tail<3>().squaredNorm());
+    const Vec3 xu = y0u * wv.head<3>(), yu = y0u * wv.tail<3>();
     Vec6 hr = Vec6::Zero();
-    for (int i : d.idx) {
-        g_row(w * d.a[i], d.b[i], &G, &c);
-        hr.noalias() += G.transpose() * (c - G * wv);
-    }
-    wv += Ninv * hr;
-    // (24a-c)
-    const double y0 = 1.0 / std::sqrt(1.0 + wv.tail<3>().squaredNorm());
-    const Vec3 y = y0 * wv.tail<3>();
-    const Vec3 x = y0 * wv.head<3>();
-    // (24d) with the sign from (17), weighted by a0^2 over the pairs.
     double s17 = 0.0;
     for (int i : d.idx) {
         const Quat ap = w * d.a[i];
         const Quat &b = d.b[i];
-        s17 += ap.w() * (ap.vec().dot(x) + b.w() * y0 - b.vec().dot(y));
+        s17 += ap.w() * (ap.vec().dot(xu) + b.w() * y0u - b.vec().dot(yu));
+        if (refine) {
+            g_row(ap, b, &G, &c);
+            hr.noalias() += G.transpose() * (c - G * wv);
+        }
     }
+    if (refine)
+        wv += Ninv * hr;
+    // (24a-c), (24d)
+    const double y0 = 1.0 / std::sqrt(1.0 + wv.tail<3>().squaredNorm());
+    const Vec3 y = y0 * wv.tail<3>();
+    const Vec3 x = y0 * wv.head<3>();
     const double x0 = std::copysign(std::sqrt(std::max(0.0, 1.0 - x.squaredNorm())), s17);
     out.x = Quat(x0, x.x(), x.y(), x.z()).normalized();
     out.y = Quat(y0, y.x(), y.y(), y.z()).normalized();
@@ -147,18 +152,20 @@ std::vector<Quat> candidates()
 // The candidate maximising min(|scalar(w o a_i)|, |scalar(w o y)|); `current` wins ties.
 Quat best_frame(const Data &d, const Quat &current, const Quat *y, double *score)
 {
-    auto eval = [&](const Quat &w) {
-        double s = INFINITY;
-        for (int i : d.idx)
+    // min over the pairs, abandoned as soon as it cannot beat `floor`
+    auto eval = [&](const Quat &w, double floor) {
+        double s = y != nullptr ? std::fabs(w.w() * y->w() - w.vec().dot(y->vec())) : INFINITY;
+        for (int i : d.idx) {
             s = std::min(s, std::fabs(w.w() * d.a[i].w() - w.vec().dot(d.a[i].vec())));
-        if (y != nullptr)
-            s = std::min(s, std::fabs(w.w() * y->w() - w.vec().dot(y->vec())));
+            if (s <= floor)
+                break;
+        }
         return s;
     };
     Quat best = current;
-    double bs = eval(current);
+    double bs = eval(current, -1.0);
     for (const Quat &w : candidates()) {
-        const double s = eval(w);
+        const double s = eval(w, bs);
         if (s > bs) {
             bs = s;
             best = w;
@@ -175,7 +182,7 @@ struct Solved {
 };
 
 // Solves the rotation for the pairs d.idx (signs already consistent), changing frames as needed.
-axyb_status solve_rot(const Data &d, Solved *s, axyb_error *err)
+axyb_status solve_rot(const Data &d, bool refine, Solved *s, axyb_error *err)
 {
     Quat w(1, 0, 0, 0);
     double score = INFINITY;
@@ -187,7 +194,7 @@ axyb_status solve_rot(const Data &d, Solved *s, axyb_error *err)
         return set_error(err, AXYB_EDEGENERATE, -1,
                          "zhuang: no change of frame moves every A rotation away from 180 deg "
                          "(a0 = 0, eq. 21); use method shah or li");
-    Core c = core(d, w);
+    Core c = core(d, w, refine);
     if (c.singular || std::fabs(c.y0) < kFrameTol) {
         // Estimate y in the original frame: from the solution, or from G's null vector when
         // y0 = 0 made G singular.
@@ -198,7 +205,7 @@ axyb_status solve_rot(const Data &d, Solved *s, axyb_error *err)
             const Quat w2 = best_frame(d, w, &yhat, &score);
             if (w2.coeffs() != w.coeffs() && score > 1e-12) {
                 w = w2;
-                c = core(d, w);
+                c = core(d, w, refine);
             }
         }
     }
@@ -249,7 +256,7 @@ axyb_status solve_zhuang(const axyb_pair *pairs, std::size_t m, LinearOut *out, 
         Quat xh, yh;
         Solved s0;
         axyb_error e0;
-        if (d.idx.size() >= 3 && solve_rot(d, &s0, &e0) == AXYB_OK &&
+        if (d.idx.size() >= 3 && solve_rot(d, false, &s0, &e0) == AXYB_OK &&
             s0.sv_min > kWarnRatio * s0.sv_max) {
             xh = s0.x;
             yh = s0.y;
@@ -273,7 +280,7 @@ axyb_status solve_zhuang(const axyb_pair *pairs, std::size_t m, LinearOut *out, 
     }
     // Step 3.
     Solved s;
-    axyb_status st = solve_rot(d, &s, err);
+    axyb_status st = solve_rot(d, true, &s, err);
     if (st != AXYB_OK)
         return st;
     const Mat3 RX = rotation_from_quat(s.x), RY = rotation_from_quat(s.y);
