@@ -4,6 +4,7 @@
 #include <new>
 
 #include <Eigen/Cholesky>
+#include <Eigen/SVD>
 
 #include "core.hpp"
 
@@ -97,6 +98,14 @@ void solve_positions(const axyb_pair *pairs, std::size_t m, const Mat3 &RX, cons
     g << g1, g2;
     const Eigen::LDLT<Mat6> ldlt(N);
     Vec6 z = ldlt.solve(g);
+    // cond(F^T F) = (m + sigma_1(S)) / (m - sigma_1(S)); the normal equations lose eps times
+    // that, so the refinement pass is only needed when it exceeds 1e4.
+    const double s1 = Eigen::JacobiSVD<Mat3>(S).singularValues()[0];
+    if ((double)m + s1 < 1e4 * ((double)m - s1)) {
+        *pX = z.head<3>();
+        *pY = z.tail<3>();
+        return;
+    }
     Vec3 r1 = Vec3::Zero(), r2 = Vec3::Zero();
     for (std::size_t i = 0; i < m; ++i) {
         const Mat3RowCMap RA(pairs[i].A.R);

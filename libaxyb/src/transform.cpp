@@ -4,6 +4,7 @@
 // squared components is taken first, so no component is recovered from a small difference); the
 // SO(3) log goes through that quaternion with the angle from atan2, which is accurate at every
 // angle including 0 and pi; the exp uses the half-angle quaternion with a Taylor term at 0.
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <new>
@@ -130,6 +131,19 @@ Mat3 rotation_nearest(const Mat3 &M)
 
 axyb_status check_rotation(const Mat3 &R, double tol, char *what, std::size_t n)
 {
+    // Fast path (every pair of every solve goes through here): the six distinct entries of
+    // R^T R - I and det R as a triple product; NaN/Inf propagate into them and fail the test, and
+    // the detailed path below then names the cause.
+    {
+        const Vec3 c0 = R.col(0), c1 = R.col(1), c2 = R.col(2);
+        const double e =
+            std::max({std::fabs(c0.squaredNorm() - 1.0), std::fabs(c1.squaredNorm() - 1.0),
+                      std::fabs(c2.squaredNorm() - 1.0), std::fabs(c0.dot(c1)),
+                      std::fabs(c0.dot(c2)), std::fabs(c1.dot(c2))});
+        const double det = c0.dot(c1.cross(c2));
+        if (e <= tol && std::fabs(det - 1.0) <= tol)
+            return AXYB_OK;
+    }
     for (int i = 0; i < 9; ++i)
         if (!std::isfinite(R.data()[i])) {
             std::snprintf(what, n, "rotation has a non-finite entry (%g)", R.data()[i]);

@@ -22,9 +22,10 @@
 // a_j . a_i = b_j . b_i for all i, j. We fix every b_i (w >= 0) and choose a_i's sign:
 //  1. against pair 0: sign(a_0 . a_i) = sign(b_0 . b_i) when |b_0 . b_i| >= 0.5 (relative angle
 //     <= 120 deg: the decision is far from the noise);
-//  2. if some pairs remain, solve with the pairs decided so far (steps below), or, when they do not
-//     determine X and Y, take Shah's sign-free Kronecker estimate; then for every pair
-//     sign(a_i) = sign(a_i . (y o b_i o x*)), which is +-1 up to noise for a consistent estimate;
+//  2. if some pairs remain, estimate the orthogonal map L: q -> y o q o x* from the pairs decided
+//     so far (4x4 Procrustes), or, when their b_i do not span R^4, from Shah's sign-free
+//     Kronecker estimate of x, y; then for every pair sign(a_i) = sign(a_i . L b_i), which is
+//     +-1 up to noise for a consistent estimate;
 //  3. solve with all pairs.
 //
 // Singular set (20)-(21): (14) divides by a0, and (12) by y0, so a rotation of A_i or of Y at or
@@ -39,6 +40,7 @@
 #include <vector>
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
 
 #include "core.hpp"
 
@@ -112,6 +114,8 @@ Core core(const Data &d, const Quat &w, bool refine)
     const Mat6 Ninv =
         es.eigenvectors() * ev.cwiseInverse().asDiagonal() * es.eigenvectors().transpose();
     Vec6 wv = Ninv * h;
+    // Normal equations lose ~eps cond(G)^2; below cond 1e3 (error < 1e-10) no refinement needed.
+    refine = refine && ev[5] > 1e6 * ev[0];
     // One pass: the residual C - G w for the refinement step and, from the same (unrefined) w,
     // the sign of x0 by (17), summed with weights a0^2 (a0 * (a0 x0) = a0 (a.x + b0 y0 - b.y)).
     const double y0u = 1.0 / std::sqrt(1.0 + wv.tail<3>().squaredNorm());
@@ -251,29 +255,34 @@ axyb_status solve_zhuang(const axyb_pair *pairs, std::size_t m, LinearOut *out, 
             all = false;
         }
     }
-    // Step 2: a first estimate for the rest.
+    // Step 2: a first estimate for the rest. The map L: q -> y o q o x* is orthogonal on R^4
+    // and a_i = L b_i for the pairs signed so far, so L is the orthogonal Procrustes solution of
+    // sum a_i b_i^T over them (a 4x4 SVD; O(m) with 16 multiply-adds per pair). It needs those
+    // b_i to span R^4; otherwise Shah's sign-free estimate gives x, y and L.
     if (!all) {
-        Quat xh, yh;
-        Solved s0;
-        axyb_error e0;
-        if (d.idx.size() >= 3 && solve_rot(d, false, &s0, &e0) == AXYB_OK &&
-            s0.sv_min > kWarnRatio * s0.sv_max) {
-            xh = s0.x;
-            yh = s0.y;
+        Eigen::Matrix4d C = Eigen::Matrix4d::Zero();
+        for (int i : d.idx)
+            C.noalias() += d.a[i].coeffs() * d.b[i].coeffs().transpose(); // (x, y, z, w) order
+        const Eigen::JacobiSVD<Eigen::Matrix4d> svd(C, Eigen::ComputeFullU | Eigen::ComputeFullV);
+        Eigen::Matrix4d L;
+        if (svd.singularValues()[3] > 0.05 * svd.singularValues()[0]) {
+            L = svd.matrixU() * svd.matrixV().transpose();
         } else {
             Mat3 RX, RY;
             double a, b;
             if (shah_rotations(pairs, m, &RX, &RY, &a, &b) != AXYB_OK)
                 return set_error(err, AXYB_EDEGENERATE, -1,
                                  "zhuang: no first estimate to settle the quaternion signs");
-            xh = quat_from_rotation(RX);
-            yh = quat_from_rotation(RY);
+            const Quat xh = quat_from_rotation(RX), yh = quat_from_rotation(RY);
+            for (int k = 0; k < 4; ++k) {
+                Quat e(0, 0, 0, 0);
+                e.coeffs()[k] = 1.0;
+                L.col(k) = (yh * e * xh.conjugate()).coeffs();
+            }
         }
-        for (std::size_t i = 0; i < m; ++i) {
-            const Quat p = yh * d.b[i] * xh.conjugate();
-            if (d.a[i].coeffs().dot(p.coeffs()) < 0.0)
+        for (std::size_t i = 0; i < m; ++i)
+            if (d.a[i].coeffs().dot(L * d.b[i].coeffs()) < 0.0)
                 d.a[i].coeffs() = -d.a[i].coeffs();
-        }
         d.idx.resize(m);
         for (std::size_t i = 0; i < m; ++i)
             d.idx[i] = (int)i;
