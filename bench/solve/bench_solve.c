@@ -5,7 +5,9 @@
  * angles, noise level 1 of Table II (uniform +-0.01 deg on the tool's Z-Y-Z Euler angles, +-0.1
  * mm on its position). The time covers everything axyb_solve does: validation of every pair, the
  * uniqueness checks, the method, residuals. The "check" column is axyb_check alone. The ml and
- * auto columns appear when axyb_solve succeeds for them in this build.
+ * auto columns appear when axyb_solve succeeds for them in this build. Times are the calling
+ * thread's CPU time (CLOCK_THREAD_CPUTIME_ID), so other load on a shared machine does not count;
+ * the load average is printed because hyper-threads and caches still feel it.
  *
  * Usage: bench_solve [--quick]   (--quick: fewer repeats) */
 #include <math.h>
@@ -31,7 +33,9 @@ static double uniform(double lo, double hi)
 static double now_us(void)
 {
     struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
+    /* CPU time of this thread: the machine is shared, and wall time would count the time other
+     * processes hold the core. */
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
     return (double)ts.tv_sec * 1e6 + (double)ts.tv_nsec * 1e-3;
 }
 
@@ -124,6 +128,13 @@ int main(int argc, char **argv)
     }
     printf("# axyb_solve median time in microseconds (one thread); check = axyb_check alone\n");
     printf("# data: Table I PUMA, eq. (41) BASE/TOOL, Table II noise level 1\n");
+    FILE *la = fopen("/proc/loadavg", "r");
+    char line[64] = "";
+    if (la != NULL) {
+        if (fgets(line, sizeof line, la) != NULL)
+            printf("# load average: %s", line);
+        fclose(la);
+    }
     printf("%8s %10s", "m", "check");
     for (int k = 0; k < nm; ++k)
         printf(" %10s", axyb_method_name(methods[k]));
