@@ -8,8 +8,8 @@
 //
 // Pipeline (refine()):
 //  1. sigma start: given (options or per pair), else a robust scale (MAD) of the start residuals;
-//  2. robust mode: pairs beyond kReject sigma of the start are set aside, then a Huber-loss IRLS
-//     refinement on the rest; every pair is then classified against the robust fit;
+//  2. robust mode: if pairs lie beyond kReject sigma of the start, they are set aside and the rest
+//     refined with a Huber loss (IRLS); every pair is then classified against that robust fit;
 //  3. plain weighted least squares on the inliers with the variance components re-estimated at
 //     every accepted step (Foerstner: sigma^2 = Omega / redundancy); re-classify, repeat if the
 //     inlier set changed;
@@ -93,7 +93,8 @@ constexpr double kReject = 5.0;            // gross outlier: |r|/sigma beyond th
 constexpr double kChi3Median = 1.5382;     // median of |r|/sigma for an isotropic 3-D Gaussian
 constexpr std::size_t kRobustMinPairs = 6; // below this there is too little redundancy to judge
 constexpr double kStepTol = 1e-10;         // converged: step^T N step (in sigma units) below this
-constexpr double kSigmaTol = 1e-4;         // converged: relative change of the variance components
+constexpr double kSigmaTol = 1e-3; // variance components settled: relative change below this
+constexpr int kSweeps = 10;        // cap of variance-component sweeps per linearisation
 
 struct Data {
     lie::Pose A, B;
@@ -107,12 +108,14 @@ struct State {
 // Sums of one linearisation. Rows whose sigma is estimated are kept unweighted in (Nr, gr, Or) for
 // rotation and (Np, gp, Op) for position, so the variance components can change without a new
 // pass; rows with a known sigma (and all rows in the robust stage) are pre-weighted in (Ng, gg,
-// Og).
+// Og). er/ep: every pair's residual norms (rotation rad, position) at the linearisation point,
+// inliers or not, for classification and the output without another pass.
 struct Lin {
     Mat12 Nr, Np, Ng;
     Vec12 gr, gp, gg;
     double Or = 0, Op = 0, Og = 0;
     double nr = 0, np = 0; // number of rows in the estimated groups
+    std::vector<double> er, ep;
 };
 
 struct Problem {
@@ -154,6 +157,23 @@ void huber(double z, double *w, double *cost)
     }
 }
 
+// Residual norms of one pair at s.
+void pair_norms(const State &s, const Data &d, double *rot, double *pos)
+{
+    const Mat3 R_pred = s.base.R * d.B.R * s.tool.R;
+    const Vec3 t_pred = s.base.R * (d.B.R * s.tool.t + d.B.t) + s.base.t;
+    *rot = lie::log_so3(d.A.R * R_pred.transpose()).norm();
+    *pos = (d.A.t - t_pred).norm();
+}
+
+void norms_pass(const Problem &P, const State &s, Lin *L)
+{
+    L->er.resize(P.d.size());
+    L->ep.resize(P.d.size());
+    for (std::size_t i = 0; i < P.d.size(); ++i)
+        pair_norms(s, P.d[i], &L->er[i], &L->ep[i]);
+}
+
 void lin_pass(const Problem &P, const State &s, bool robust, Lin *L)
 {
     L->Nr.setZero();
@@ -164,20 +184,26 @@ void lin_pass(const Problem &P, const State &s, bool robust, Lin *L)
     L->gg.setZero();
     L->Or = L->Op = L->Og = 0;
     L->nr = L->np = 0;
+    L->er.resize(P.d.size());
+    L->ep.resize(P.d.size());
     PairLin l;
     for (std::size_t i = 0; i < P.d.size(); ++i) {
-        if (!P.inlier[i])
-            continue;
         const Data &d = P.d[i];
+        if (!P.inlier[i]) {
+            pair_norms(s, d, &L->er[i], &L->ep[i]);
+            continue;
+        }
         pair_linearize(s.tool, s.base, d.A, d.B, &l);
         const double er = l.r_rot.squaredNorm(), ep = l.r_pos.squaredNorm();
+        L->er[i] = std::sqrt(er);
+        L->ep[i] = std::sqrt(ep);
         if (robust) {
             const double sr = pair_sigma_rot(P, d), sp = pair_sigma_pos(P, d);
             double w, c;
-            huber(std::sqrt(er) / sr, &w, &c);
+            huber(L->er[i] / sr, &w, &c);
             normal_add_rot(l, w / (sr * sr), &L->Ng, &L->gg);
             L->Og += c;
-            huber(std::sqrt(ep) / sp, &w, &c);
+            huber(L->ep[i] / sp, &w, &c);
             normal_add_pos(l, w / (sp * sp), &L->Ng, &L->gg);
             L->Og += c;
             continue;
@@ -206,11 +232,12 @@ void lin_pass(const Problem &P, const State &s, bool robust, Lin *L)
 // Normal matrix (full, symmetric), gradient and cost at the current global sigmas.
 void lin_combine(const Problem &P, const Lin &L, Mat12 *N, Vec12 *g, double *cost)
 {
-    const double ar = 1.0 / (P.sig_rot * P.sig_rot), ap = 1.0 / (P.sig_pos * P.sig_pos);
-    const Mat12 U = L.Ng + (L.nr > 0 ? ar : 0.0) * L.Nr + (L.np > 0 ? ap : 0.0) * L.Np;
+    const double ar = L.nr > 0 ? 1.0 / (P.sig_rot * P.sig_rot) : 0.0;
+    const double ap = L.np > 0 ? 1.0 / (P.sig_pos * P.sig_pos) : 0.0;
+    const Mat12 U = L.Ng + ar * L.Nr + ap * L.Np;
     *N = U.selfadjointView<Eigen::Upper>();
-    *g = L.gg + (L.nr > 0 ? ar : 0.0) * L.gr + (L.np > 0 ? ap : 0.0) * L.gp;
-    *cost = L.Og + (L.nr > 0 ? ar * L.Or : 0.0) + (L.np > 0 ? ap * L.Op : 0.0);
+    *g = L.gg + ar * L.gr + ap * L.gp;
+    *cost = L.Og + ar * L.Or + ap * L.Op;
 }
 
 // Floors keep the weights finite on noise-free data and their ratio bounded (1e4 in sigma, 1e8
@@ -228,13 +255,17 @@ void sigma_floor(Problem *P)
         P->sig_pos = 1e-4 * P->sig_rot * L;
 }
 
-// Variance component estimation on a fixed linearisation: sigma_k^2 = Omega_k / r_k with the
-// redundancy r_k = n_k - tr(N^-1 N_k) (the share of the 12 parameters taken by group k). A few
-// fixed-point sweeps; returns the largest relative change of a sigma.
-double sigma_update(Problem *P, const Lin &L, int sweeps)
+// Variance component estimation on a fixed linearisation (Foerstner): sigma_k^2 = Omega_k / r_k
+// with the redundancy r_k = n_k - tr(N^-1 N_k), the rows of group k minus its share of the 12
+// parameters. Fixed-point sweeps until the sigmas settle; returns the last relative change.
+double sigma_update(Problem *P, const Lin &L)
 {
+    if (!((L.nr > 0 && !P->rot_given) || (L.np > 0 && !P->pos_given)))
+        return 0;
     double change = 0;
-    for (int k = 0; k < sweeps; ++k) {
+    const Mat12 Nr = L.Nr.selfadjointView<Eigen::Upper>();
+    const Mat12 Np = L.Np.selfadjointView<Eigen::Upper>();
+    for (int k = 0; k < kSweeps; ++k) {
         Mat12 N;
         Vec12 g;
         double cost;
@@ -245,46 +276,42 @@ double sigma_update(Problem *P, const Lin &L, int sweeps)
         const Mat12 Ninv = llt.solve(Mat12::Identity());
         const double old_r = P->sig_rot, old_p = P->sig_pos;
         if (L.nr > 0 && !P->rot_given) {
-            const Mat12 Nr = L.Nr.selfadjointView<Eigen::Upper>();
-            const double red = L.nr - (Ninv * Nr).trace() / (old_r * old_r);
+            const double red = L.nr - Ninv.cwiseProduct(Nr).sum() / (old_r * old_r);
             if (red > 0.5)
                 P->sig_rot = std::sqrt(L.Or / red);
         }
         if (L.np > 0 && !P->pos_given) {
-            const Mat12 Np = L.Np.selfadjointView<Eigen::Upper>();
-            const double red = L.np - (Ninv * Np).trace() / (old_p * old_p);
+            const double red = L.np - Ninv.cwiseProduct(Np).sum() / (old_p * old_p);
             if (red > 0.5)
                 P->sig_pos = std::sqrt(L.Op / red);
         }
         sigma_floor(P);
         change = std::max(std::fabs(P->sig_rot / old_r - 1.0), std::fabs(P->sig_pos / old_p - 1.0));
-        if (change < 1e-8)
+        if (change < 0.1 * kSigmaTol)
             break;
     }
     return change;
 }
 
-// Levenberg-Marquardt with Marquardt's diagonal scaling. robust: Huber IRLS at fixed sigmas;
-// otherwise weighted least squares, re-estimating the variance components after every accepted
-// step when they are not given. Returns false when the iteration cap is hit first.
-bool lm(Problem *P, State *s, bool robust, Lin *out)
+// Levenberg-Marquardt with Marquardt's diagonal scaling, one pass over the data per iteration.
+// robust: Huber IRLS at fixed sigmas; otherwise weighted least squares, the variance components
+// re-estimated at every new linearisation when they are not given. Converged when the next step
+// is below kStepTol in sigma units (so the last linearisation is the solution's, and its N gives
+// the covariance). Returns false when the iteration cap is hit first.
+bool lm(Problem *P, State *s, bool robust, Lin *L0)
 {
-    const bool vce = !robust && (!P->rot_given || !P->pos_given);
-    Lin L0, L1;
-    lin_pass(*P, *s, robust, &L0);
-    double dsig = vce ? sigma_update(P, L0, 3) : 0.0;
+    Lin L1;
+    lin_pass(*P, *s, robust, L0);
+    double dsig = robust ? 0.0 : sigma_update(P, *L0);
     double lambda = 1e-6;
     for (;;) {
-        if (P->iterations >= P->max_iter)
-            return false;
         Mat12 N;
         Vec12 g;
         double cost;
-        lin_combine(*P, L0, &N, &g, &cost);
+        lin_combine(*P, *L0, &N, &g, &cost);
         Mat12 Nd = N;
         Nd.diagonal() *= 1.0 + lambda;
         Eigen::LLT<Mat12> llt(Nd);
-        ++P->iterations;
         if (llt.info() != Eigen::Success) {
             lambda = std::max(lambda * 10.0, 1e-6);
             if (lambda > 1e12)
@@ -292,42 +319,32 @@ bool lm(Problem *P, State *s, bool robust, Lin *out)
             continue;
         }
         const Vec12 step = -llt.solve(g);
+        const double dn = step.dot(N * step);
+        if (dn < kStepTol && dsig < kSigmaTol)
+            return true;
+        if (P->iterations >= P->max_iter)
+            return false;
+        ++P->iterations;
         const State cand = retract(*s, step);
         lin_pass(*P, cand, robust, &L1);
         Mat12 N1;
         Vec12 g1;
         double cost1;
         lin_combine(*P, L1, &N1, &g1, &cost1);
-        const double dn = step.dot(N * step);
         if (cost1 <= cost) {
             *s = cand;
-            std::swap(L0, L1);
+            std::swap(*L0, L1);
             lambda = std::max(lambda * 0.1, 1e-12);
-            if (vce)
-                dsig = sigma_update(P, L0, 3);
-            if (dn < kStepTol && dsig < kSigmaTol)
-                break;
+            if (!robust)
+                dsig = sigma_update(P, *L0);
         } else {
-            // The model predicted a decrease the data refuse: damp. Once the predicted step is
-            // below the tolerance, the start is already the minimum to working precision.
-            if (dn < kStepTol && dsig < kSigmaTol)
-                break;
+            // The model predicted a decrease the data refuse: damp. When even a strongly damped
+            // step cannot lower the cost, s is the minimum to working precision.
             lambda *= 10.0;
-            if (lambda > 1e12)
-                break;
+            if (lambda > 1e10)
+                return true;
         }
     }
-    *out = L0;
-    return true;
-}
-
-// Residual norms of one pair at s.
-void pair_norms(const State &s, const Data &d, double *rot, double *pos)
-{
-    const Mat3 R_pred = s.base.R * d.B.R * s.tool.R;
-    const Vec3 t_pred = s.base.R * (d.B.R * s.tool.t + d.B.t) + s.base.t;
-    *rot = lie::log_so3(d.A.R * R_pred.transpose()).norm();
-    *pos = (d.A.t - t_pred).norm();
 }
 
 double median(std::vector<double> v)
@@ -342,20 +359,18 @@ double median(std::vector<double> v)
     return med;
 }
 
-// Robust global sigmas from the residuals of s over the current inliers (MAD-type: median of the
-// 3-D residual norm / its chi_3 median), where not given.
-void sigma_robust(Problem *P, const State &s)
+// Robust global sigmas from residual norms over the current inliers (MAD-type: median of the 3-D
+// residual norm / its chi_3 median), where not given.
+void sigma_robust(Problem *P, const Lin &L)
 {
     std::vector<double> er, ep;
     for (std::size_t i = 0; i < P->d.size(); ++i) {
         if (!P->inlier[i])
             continue;
-        double r, p;
-        pair_norms(s, P->d[i], &r, &p);
         if (P->d[i].sr <= 0)
-            er.push_back(r);
+            er.push_back(L.er[i]);
         if (P->d[i].sp <= 0)
-            ep.push_back(p);
+            ep.push_back(L.ep[i]);
     }
     if (!P->rot_given)
         P->sig_rot = median(er) / kChi3Median;
@@ -364,21 +379,20 @@ void sigma_robust(Problem *P, const State &s)
     sigma_floor(P);
 }
 
-// Flags every pair against s: AXYB_OUTLIER_* bits where |r|/sigma > kReject.
-void classify(const Problem &P, const State &s, std::vector<unsigned> *flags)
+// Flags every pair: AXYB_OUTLIER_* bits where |r|/sigma > kReject.
+void classify(const Problem &P, const Lin &L, std::vector<unsigned> *flags)
 {
     flags->assign(P.d.size(), 0u);
     for (std::size_t i = 0; i < P.d.size(); ++i) {
-        double r, p;
-        pair_norms(s, P.d[i], &r, &p);
-        if (r > kReject * pair_sigma_rot(P, P.d[i]))
+        if (L.er[i] > kReject * pair_sigma_rot(P, P.d[i]))
             (*flags)[i] |= AXYB_OUTLIER_ROTATION;
-        if (p > kReject * pair_sigma_pos(P, P.d[i]))
+        if (L.ep[i] > kReject * pair_sigma_pos(P, P.d[i]))
             (*flags)[i] |= AXYB_OUTLIER_POSITION;
     }
 }
 
-// Applies flags as the inlier mask when enough pairs remain and they still determine X and Y.
+// Applies flags as the inlier mask when enough pairs remain (at least 3 and half) and they still
+// determine X and Y; otherwise leaves the mask and returns false.
 bool apply_flags(Problem *P, const std::vector<unsigned> &flags, const axyb_pair *pairs, double tol)
 {
     std::vector<axyb_pair> keep;
@@ -397,6 +411,11 @@ bool apply_flags(Problem *P, const std::vector<unsigned> &flags, const axyb_pair
     for (std::size_t i = 0; i < m; ++i)
         P->inlier[i] = flags[i] ? 0 : 1;
     return true;
+}
+
+bool any_flag(const std::vector<unsigned> &flags)
+{
+    return std::any_of(flags.begin(), flags.end(), [](unsigned f) { return f != 0; });
 }
 
 axyb_status make_problem(const axyb_pair *pairs, std::size_t m, const axyb_options &o, Problem *P,
@@ -456,21 +475,27 @@ axyb_status refine(Problem *P, State s, const axyb_pair *pairs, const axyb_optio
     const std::size_t m = P->d.size();
     std::vector<unsigned> flags(m, 0u);
     const bool robust = o.robust && m >= kRobustMinPairs;
-    sigma_robust(P, s);
     Lin L;
+    norms_pass(*P, s, &L);
+    sigma_robust(P, L);
     if (robust) {
-        classify(*P, s, &flags);
-        apply_flags(P, flags, pairs, o.tol);
-        sigma_robust(P, s);
-        if (!lm(P, &s, true, &L))
-            return set_error(err, AXYB_ENOCONVERGE, -1,
-                             "ml: robust refinement did not converge in %d iterations",
-                             P->max_iter);
-        std::fill(P->inlier.begin(), P->inlier.end(), 1);
-        sigma_robust(P, s);
-        classify(*P, s, &flags);
-        if (!apply_flags(P, flags, pairs, o.tol))
+        // Gross outliers of the start: set them aside, refine the rest with the Huber loss, then
+        // judge every pair against that robust fit.
+        classify(*P, L, &flags);
+        if (any_flag(flags) && apply_flags(P, flags, pairs, o.tol)) {
+            sigma_robust(P, L);
+            if (!lm(P, &s, true, &L))
+                return set_error(err, AXYB_ENOCONVERGE, -1,
+                                 "ml: robust refinement did not converge in %d iterations",
+                                 P->max_iter);
+            std::fill(P->inlier.begin(), P->inlier.end(), 1);
+            sigma_robust(P, L);
+            classify(*P, L, &flags);
+            if (!apply_flags(P, flags, pairs, o.tol))
+                std::fill(flags.begin(), flags.end(), 0u);
+        } else {
             std::fill(flags.begin(), flags.end(), 0u);
+        }
     }
     for (int round = 0;; ++round) {
         if (!lm(P, &s, false, &L))
@@ -480,10 +505,8 @@ axyb_status refine(Problem *P, State s, const axyb_pair *pairs, const axyb_optio
             break;
         // Re-judge every pair against the least-squares fit and its estimated noise.
         std::vector<unsigned> f2;
-        classify(*P, s, &f2);
-        if (f2 == flags)
-            break;
-        if (!apply_flags(P, f2, pairs, o.tol))
+        classify(*P, L, &f2);
+        if (f2 == flags || !apply_flags(P, f2, pairs, o.tol))
             break;
         flags = f2;
     }
@@ -504,8 +527,7 @@ axyb_status refine(Problem *P, State s, const axyb_pair *pairs, const axyb_optio
     int nin = 0;
     result->outliers = 0;
     for (std::size_t i = 0; i < m; ++i) {
-        double r, p;
-        pair_norms(s, P->d[i], &r, &p);
+        const double r = L.er[i], p = L.ep[i];
         const unsigned f = P->inlier[i] ? 0u : flags[i];
         if (residuals != nullptr) {
             residuals[i].position = p;
@@ -553,20 +575,18 @@ axyb_status refine(Problem *P, State s, const axyb_pair *pairs, const axyb_optio
 // by a scale common to all candidates (given sigma, else the pooled median), so mm and rad never
 // mix and the choice does not depend on the length unit. Robust mode scores the median of the
 // per-pair sums (a least-median criterion), otherwise their sum.
-std::size_t pick_start(const Problem &P, const std::vector<State> &cands, bool robust)
+std::size_t pick_start(const Problem &P, const std::vector<State> &cands, bool robust,
+                       std::vector<Lin> *norms)
 {
-    std::vector<std::vector<double>> er(cands.size()), ep(cands.size());
+    norms->resize(cands.size());
     std::vector<double> pool_r, pool_p;
     for (std::size_t c = 0; c < cands.size(); ++c) {
+        norms_pass(P, cands[c], &(*norms)[c]);
         for (std::size_t i = 0; i < P.d.size(); ++i) {
             if (!P.inlier[i])
                 continue;
-            double r, p;
-            pair_norms(cands[c], P.d[i], &r, &p);
-            er[c].push_back(r);
-            ep[c].push_back(p);
-            pool_r.push_back(r);
-            pool_p.push_back(p);
+            pool_r.push_back((*norms)[c].er[i]);
+            pool_p.push_back((*norms)[c].ep[i]);
         }
     }
     const double sr = P.rot_given ? P.sig_rot : std::max(median(pool_r), 1e-12);
@@ -574,9 +594,11 @@ std::size_t pick_start(const Problem &P, const std::vector<State> &cands, bool r
     std::size_t best = 0;
     double best_score = HUGE_VAL;
     for (std::size_t c = 0; c < cands.size(); ++c) {
-        std::vector<double> s(er[c].size());
-        for (std::size_t i = 0; i < s.size(); ++i)
-            s[i] = er[c][i] * er[c][i] / (sr * sr) + ep[c][i] * ep[c][i] / (sp * sp);
+        const Lin &L = (*norms)[c];
+        std::vector<double> s;
+        for (std::size_t i = 0; i < P.d.size(); ++i)
+            if (P.inlier[i])
+                s.push_back(L.er[i] * L.er[i] / (sr * sr) + L.ep[i] * L.ep[i] / (sp * sp));
         double score = 0;
         if (robust) {
             score = median(s);
@@ -651,7 +673,8 @@ axyb_status refined_impl(const axyb_pair *pairs, std::size_t m, const axyb_optio
     for (const Start &s : starts)
         cands.push_back(state_from(s.res.X, s.res.Y));
     const bool robust = o.robust && m >= kRobustMinPairs;
-    std::size_t best = pick_start(P, cands, robust);
+    std::vector<Lin> norms;
+    std::size_t best = pick_start(P, cands, robust, &norms);
     const Start &chosen = starts[best];
     State s0 = cands[best];
     axyb_method initial = chosen.method;
@@ -659,11 +682,10 @@ axyb_status refined_impl(const axyb_pair *pairs, std::size_t m, const axyb_optio
     // The linear start itself can be wrecked by outliers: set aside pairs far beyond the robust
     // scale of its residuals and restart the linear methods on the rest.
     if (robust) {
-        sigma_robust(&P, s0);
+        sigma_robust(&P, norms[best]);
         std::vector<unsigned> flags;
-        classify(P, s0, &flags);
-        if (std::count(flags.begin(), flags.end(), 0u) < (long)m &&
-            apply_flags(&P, flags, pairs, o.tol)) {
+        classify(P, norms[best], &flags);
+        if (any_flag(flags) && apply_flags(&P, flags, pairs, o.tol)) {
             std::vector<axyb_pair> keep;
             for (std::size_t i = 0; i < m; ++i)
                 if (P.inlier[i])
@@ -674,7 +696,7 @@ axyb_status refined_impl(const axyb_pair *pairs, std::size_t m, const axyb_optio
                 std::vector<State> c2;
                 for (const Start &s : sub)
                     c2.push_back(state_from(s.res.X, s.res.Y));
-                const std::size_t b2 = pick_start(P, c2, robust);
+                const std::size_t b2 = pick_start(P, c2, robust, &norms);
                 s0 = c2[b2];
                 initial = sub[b2].method;
             }

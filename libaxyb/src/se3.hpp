@@ -51,16 +51,20 @@ inline Mat3 exp_so3(const Vec3 &w)
 inline Vec3 log_so3(const Mat3 &R)
 {
     const Vec3 s = 0.5 * vee(R - R.transpose()); // sin(th) * axis
-    const double sn = s.norm();
-    const double c = std::max(-1.0, std::min(1.0, 0.5 * (R.trace() - 1.0)));
-    const double th = std::atan2(sn, c);
-    if (th < 1e-4)
-        return (1.0 + th * th / 6.0) * s; // th / sin(th) ~ 1 + th^2/6
+    const double sn2 = s.squaredNorm();
+    const double c = 0.5 * (R.trace() - 1.0);
+    // Below 1e-3 rad (every residual of a good fit): th / sin(th) = asin(x)/x with x = sin(th),
+    // by its series 1 + x^2/6 + 3x^4/40 (next term < 1e-19), no atan2.
+    if (c > 0.0 && sn2 < 1e-6)
+        return (1.0 + sn2 * (1.0 / 6.0 + sn2 * (3.0 / 40.0))) * s;
+    const double sn = std::sqrt(sn2);
+    const double th = std::atan2(sn, std::max(-1.0, std::min(1.0, c)));
     if (th < M_PI - 1e-3)
         return (th / sn) * s;
     // Near pi: a a^T = (S - c I) / (1 - c); take the best-conditioned column.
     const Mat3 S = 0.5 * (R + R.transpose());
-    const Mat3 aat = (S - c * Mat3::Identity()) / (1.0 - c);
+    const double cc = std::max(-1.0, c);
+    const Mat3 aat = (S - cc * Mat3::Identity()) / (1.0 - cc);
     int k = 0;
     aat.diagonal().maxCoeff(&k);
     Vec3 a = aat.col(k) / std::sqrt(std::max(aat(k, k), 1e-300));
