@@ -139,8 +139,12 @@ static void save_calibration(axybd *d)
 static void solve_and_publish(axybd *d, int force_publish)
 {
     char msg[512];
+    int64_t t0 = loop_mono_us();
     policy_outcome o = policy_run(d->pol, d->store, msg, sizeof msg);
-    logf_("%s", msg);
+    if (o == POLICY_NOT_READY)
+        logf_("%s", msg);
+    else
+        logf_("%s (%.1f ms)", msg, (loop_mono_us() - t0) / 1e3);
     if (o == POLICY_SOLVED) {
         save_calibration(d);
         publish_calibration(d);

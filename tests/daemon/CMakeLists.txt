@@ -18,3 +18,9 @@ foreach(t restart notify invalid)
                 LABELS daemon TIMEOUT 90)
   add_dependencies(daemon_${t} axybd)
 endforeach()
+
+axyb_add_test(NAME daemon_unit_security SOURCES test_unit_security.c LABELS daemon TIMEOUT 60)
+
+# libFuzzer target over the config parser (clang, -DAXYB_FUZZ=ON); seeds in
+# tests/fuzz/corpus/fuzz_config/.
+axyb_add_fuzzer(NAME fuzz_config SOURCES fuzz_config.c LIBS axybd_core)

@@ -1,0 +1,313 @@
+/* axybd benchmark (figures, not a test). Spawns the real axybd on its own loopback LCM port and
+ * publishes synthetic puma560 joint states and exact tracker poses itself.
+ *
+ *  1. CPU: 1 kHz tracker + 1 kHz joints in real time for --seconds (stations of 1.5 s dwell,
+ *     0.5 s motion); CPU from /proc/PID/stat (utime + stime) over the run.
+ *  2. Latency: from the moment the sample completing a station window is published to the
+ *     arrival of the calibration it triggers (default method auto).
+ *  3. Throughput: bursts at increasing rates; ingested count from the daemon's status (rate x
+ *     interval), compared with what was sent.
+ *  4. Peak RSS: VmHWM from /proc/PID/status at the end.
+ *
+ * Usage: bench_daemon [--seconds S] [--port P] [--axybd PATH] */
+#include <errno.h>
+#include <fcntl.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <lcm/lcm.h>
+
+#include "axyb/axyb.h"
+#include "axyb_calibration_t.h"
+#include "axyb_daemon_status_t.h"
+#include "axyb_joint_state_t.h"
+#include "axyb_tracker_pose_t.h"
+
+#define SETTLE 1.0
+
+typedef struct bench {
+    lcm_t *lcm;
+    pid_t pid;
+    axyb_robot_model model;
+    axyb_transform base, tool;
+    /* latency */
+    double pending_pub; /* mono s when the completing sample went out; <0 none */
+    double lat[64];
+    int n_lat;
+    int calibrations;
+    /* status integration */
+    int64_t last_status_utime;
+    double ingested;
+    int status_pairs;
+} bench;
+
+static double mono(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+static int64_t real_us(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_REALTIME, &ts);
+    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+static void on_cal(const lcm_recv_buf_t *rb, const char *ch, const axyb_calibration_t *m,
+                   void *user)
+{
+    (void)rb;
+    (void)ch;
+    bench *b = user;
+    b->calibrations++;
+    if (b->pending_pub >= 0 && m->status == AXYB_CALIBRATION_T_STATUS_OK && b->n_lat < 64) {
+        b->lat[b->n_lat++] = (mono() - b->pending_pub) * 1e3;
+        b->pending_pub = -1;
+    }
+}
+
+static void on_status(const lcm_recv_buf_t *rb, const char *ch, const axyb_daemon_status_t *m,
+                      void *user)
+{
+    (void)rb;
+    (void)ch;
+    bench *b = user;
+    if (b->last_status_utime > 0)
+        b->ingested +=
+            (m->tracker_rate_hz + m->joints_rate_hz) * (m->utime - b->last_status_utime) / 1e6;
+    b->last_status_utime = m->utime;
+    b->status_pairs = m->pairs;
+}
+
+static void station_q(int k, double q[6])
+{
+    const double deg = M_PI / 180;
+    q[0] = (10 + 25 * k) * deg;
+    q[1] = (-30 + 12 * ((k * 7) % 5)) * deg;
+    q[2] = (20 + 15 * ((k * 3) % 4)) * deg;
+    q[3] = (40 * sin(k + 1.0)) * deg;
+    q[4] = (30 + 20 * cos(2.0 * k)) * deg;
+    q[5] = (60 * sin(0.7 * k)) * deg;
+}
+
+static void publish(bench *b, const double q[6], int64_t utime)
+{
+    axyb_joint_state_t js = {
+        .utime = utime, .robot_id = (char *)"bench", .num_joints = 6, .position = (double *)q};
+    axyb_joint_state_t_publish(b->lcm, "AXYB_JOINTS", &js);
+    axyb_transform B, A;
+    axyb_error e;
+    axyb_fk(&b->model, q, 6, &B, &e);
+    axyb_transform_compose(&b->base, &B, &A);
+    axyb_transform_compose(&A, &b->tool, &A);
+    axyb_quat qa;
+    axyb_quat_from_matrix(A.R, &qa);
+    axyb_tracker_pose_t tp = {.utime = utime,
+                              .tracker_id = (char *)"bench",
+                              .target_id = (char *)"tool",
+                              .frame = -1,
+                              .error_rms = -1,
+                              .visible = 1};
+    memcpy(tp.position, A.t, sizeof A.t);
+    tp.orientation[0] = qa.w;
+    tp.orientation[1] = qa.x;
+    tp.orientation[2] = qa.y;
+    tp.orientation[3] = qa.z;
+    axyb_tracker_pose_t_publish(b->lcm, "AXYB_TRACKER", &tp);
+}
+
+static void pump_until(bench *b, double until)
+{
+    for (;;) {
+        double left = until - mono();
+        if (left <= 0)
+            return;
+        int ms = (int)(left * 1000);
+        lcm_handle_timeout(b->lcm, ms > 0 ? ms : 0);
+        if (ms == 0)
+            return;
+    }
+}
+
+static double proc_cpu_s(pid_t pid)
+{
+    char path[64], buf[1024];
+    snprintf(path, sizeof path, "/proc/%d/stat", (int)pid);
+    FILE *f = fopen(path, "r");
+    if (f == NULL)
+        return -1;
+    size_t n = fread(buf, 1, sizeof buf - 1, f);
+    fclose(f);
+    buf[n] = '\0';
+    char *p = strrchr(buf, ')');
+    unsigned long ut = 0, st = 0;
+    /* fields after ')': state(3) ... utime(14) stime(15) */
+    if (p == NULL ||
+        sscanf(p + 2, "%*c %*d %*d %*d %*d %*d %*u %*u %*u %*u %*u %lu %lu", &ut, &st) != 2)
+        return -1;
+    return (double)(ut + st) / sysconf(_SC_CLK_TCK);
+}
+
+static long proc_kb(pid_t pid, const char *key)
+{
+    char path[64], line[256];
+    snprintf(path, sizeof path, "/proc/%d/status", (int)pid);
+    FILE *f = fopen(path, "r");
+    long v = -1;
+    while (f && fgets(line, sizeof line, f))
+        if (strncmp(line, key, strlen(key)) == 0)
+            v = strtol(line + strlen(key), NULL, 10);
+    if (f)
+        fclose(f);
+    return v;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+int main(int argc, char **argv)
+{
+    double seconds = 20;
+    int port = 7851;
+    const char *axybd = AXYB_BINARY_DIR "/daemon/axybd";
+    for (int i = 1; i + 1 < argc; i += 2) {
+        if (strcmp(argv[i], "--seconds") == 0)
+            seconds = atof(argv[i + 1]);
+        else if (strcmp(argv[i], "--port") == 0)
+            port = atoi(argv[i + 1]);
+        else if (strcmp(argv[i], "--axybd") == 0)
+            axybd = argv[i + 1];
+    }
+    char dir[] = "/tmp/axybd-bench-XXXXXX";
+    if (mkdtemp(dir) == NULL)
+        return 1;
+    char conf[128], url[96], logp[128];
+    snprintf(conf, sizeof conf, "%s/axybd.conf", dir);
+    snprintf(logp, sizeof logp, "%s/axybd.log", dir);
+    snprintf(url, sizeof url, "udpm://239.255.76.67:%d?ttl=0", port);
+    FILE *f = fopen(conf, "w");
+    fprintf(f, "[lcm]\nurl = %s\n[state]\ndirectory = %s/state\n", url, dir);
+    fclose(f);
+
+    bench b;
+    memset(&b, 0, sizeof b);
+    b.pending_pub = -1;
+    axyb_error e;
+    axyb_model_builtin("puma560", &b.model, &e);
+    double wb[3] = {0.1, -0.2, 0.3}, wt[3] = {-0.3, 0.25, 0.4};
+    axyb_rotation_exp(wb, b.base.R);
+    axyb_rotation_exp(wt, b.tool.R);
+    b.base.t[0] = 1500;
+    b.base.t[1] = -300;
+    b.base.t[2] = 200;
+    b.tool.t[0] = 10;
+    b.tool.t[1] = -20;
+    b.tool.t[2] = 150;
+    b.lcm = lcm_create(url);
+    axyb_calibration_t_subscribe(b.lcm, "AXYB_CALIBRATION", on_cal, &b);
+    axyb_daemon_status_t_subscribe(b.lcm, "AXYB_STATUS", on_status, &b);
+
+    b.pid = fork();
+    if (b.pid == 0) {
+        int fd = open(logp, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        dup2(fd, 2);
+        execl(axybd, "axybd", "--config", conf, (char *)NULL);
+        _exit(127);
+    }
+    pump_until(&b, mono() + 1.0);
+
+    /* 1 + 2: real time, 1 kHz each, stations. */
+    const double rate = 1000, dwell = 1.5, move = 0.5;
+    int ticks = (int)(seconds * rate);
+    double cpu0 = proc_cpu_s(b.pid), t0 = mono();
+    int per_station = (int)((dwell + move) * rate), n_dwell = (int)(dwell * rate);
+    int64_t still_since = 0;
+    for (int i = 0; i < ticks; i++) {
+        int k = i / per_station, u = i % per_station;
+        double qa[6], qb[6], q[6];
+        station_q(k, qa);
+        station_q(k + 1, qb);
+        double fr = u < n_dwell ? 0 : (double)(u - n_dwell + 1) / (per_station - n_dwell);
+        for (int j = 0; j < 6; j++)
+            q[j] = qa[j] + fr * (qb[j] - qa[j]);
+        int64_t ut = real_us();
+        /* The still period starts with the motion's last sample (it already equals q_{k+1})
+         * or with the first dwell sample; the window ends SETTLE later. */
+        if (u == per_station - 1)
+            still_since = ut;
+        else if (u == 0 && i == 0)
+            still_since = ut;
+        publish(&b, q, ut);
+        if (u >= 1 && u < n_dwell && still_since && ut >= still_since + (int64_t)(SETTLE * 1e6)) {
+            b.pending_pub = mono(); /* this sample completes the window */
+            still_since = 0;
+        }
+        pump_until(&b, t0 + (i + 1) / rate);
+    }
+    double cpu1 = proc_cpu_s(b.pid), t1 = mono();
+    pump_until(&b, mono() + 1.5);
+    double cpu_pct = 100 * (cpu1 - cpu0) / (t1 - t0);
+    long rss_cpu_phase = proc_kb(b.pid, "VmHWM:");
+
+    /* 3: throughput bursts (constant pose: the detector still works on every sample). */
+    printf("axybd benchmark (%s)\n", axybd);
+    printf("cpu: %.2f %% of one core at 1 kHz tracker + 1 kHz joints over %.1f s "
+           "(%d pairs, %d calibrations)\n",
+           cpu_pct, t1 - t0, b.status_pairs, b.calibrations);
+    if (b.n_lat > 0) {
+        qsort(b.lat, (size_t)b.n_lat, sizeof b.lat[0], cmp_double);
+        printf("latency station end -> calibration received: median %.2f ms, max %.2f ms over %d "
+               "solves (method auto)\n",
+               b.lat[b.n_lat / 2], b.lat[b.n_lat - 1], b.n_lat);
+    }
+    const double rates[] = {2000, 10000, 20000, 50000, 100000};
+    double best = 0;
+    for (size_t r = 0; r < sizeof rates / sizeof rates[0]; r++) {
+        pump_until(&b, mono() + 1.2);
+        double before = b.ingested;
+        double q[6];
+        station_q(0, q);
+        int n = (int)(rates[r] * 2.0 / 2); /* 2 s, two messages per tick */
+        double tb = mono();
+        /* Paced in 1 ms slices (sleeping, not spinning: the daemon needs the CPU). */
+        int per_ms = (int)(rates[r] / 2 / 1000);
+        for (int i = 0; i < n; i += per_ms) {
+            for (int j = 0; j < per_ms && i + j < n; j++)
+                publish(&b, q, real_us());
+            double next = tb + (i + per_ms) * 2.0 / rates[r];
+            struct timespec ts = {0, 0};
+            double left = next - mono();
+            if (left > 0) {
+                ts.tv_nsec = (long)(left * 1e9);
+                nanosleep(&ts, NULL);
+            }
+        }
+        pump_until(&b, mono() + 2.5); /* two status periods cover the burst */
+        double got = b.ingested - before, sent = 2.0 * n;
+        printf("throughput: sent %.0f msg/s for 2 s: ingested %.0f of %.0f (%.2f %%)\n", rates[r],
+               got, sent, 100 * got / sent);
+        if (got >= 0.999 * sent)
+            best = rates[r];
+    }
+    printf("throughput: highest rate ingested without drops: %.0f msg/s\n", best);
+    long hwm = proc_kb(b.pid, "VmHWM:");
+    printf("peak RSS (VmHWM): %.1f MB (after the 1 kHz phase %.1f MB)\n", hwm / 1024.0,
+           rss_cpu_phase / 1024.0);
+    kill(b.pid, SIGTERM);
+    int st;
+    waitpid(b.pid, &st, 0);
+    printf("axybd exit status %d; log in %s\n", WIFEXITED(st) ? WEXITSTATUS(st) : -1, logp);
+    lcm_destroy(b.lcm);
+    return 0;
+}
