@@ -205,8 +205,8 @@ int sys_listen(sys_listener *l, const char *url)
     l->lcm = lcm_create(url);
     if (!l->lcm)
         return -1;
-    axyb_calibration_t_subscribe(l->lcm, "AXYB_CALIBRATION", on_calibration, l);
-    axyb_daemon_status_t_subscribe(l->lcm, "AXYB_STATUS", on_status, l);
+    l->sub_cal = axyb_calibration_t_subscribe(l->lcm, "AXYB_CALIBRATION", on_calibration, l);
+    l->sub_status = axyb_daemon_status_t_subscribe(l->lcm, "AXYB_STATUS", on_status, l);
     return 0;
 }
 
@@ -225,8 +225,11 @@ void sys_pump(sys_listener *l, double timeout_s, int min_pairs)
 
 void sys_unlisten(sys_listener *l)
 {
-    if (l->lcm)
-        lcm_destroy(l->lcm);
+    if (!l->lcm)
+        return;
+    axyb_calibration_t_unsubscribe(l->lcm, l->sub_cal);
+    axyb_daemon_status_t_unsubscribe(l->lcm, l->sub_status);
+    lcm_destroy(l->lcm);
     l->lcm = NULL;
 }
 

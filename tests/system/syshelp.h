@@ -54,6 +54,7 @@ typedef struct sys_status {
 
 typedef struct sys_listener {
     lcm_t *lcm;
+    void *sub_cal, *sub_status; /* generated subscriptions, freed by sys_unlisten */
     sys_calibration cal;
     sys_status status;
 } sys_listener;

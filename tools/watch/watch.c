@@ -207,8 +207,10 @@ int main(int argc, char **argv)
         fprintf(stderr, "axyb-watch: cannot set up %s\n", sigfd < 0 ? "signalfd" : "LCM");
         return 2;
     }
-    axyb_calibration_t_subscribe(lcm, "AXYB_CALIBRATION", on_calibration, &w);
-    axyb_daemon_status_t_subscribe(lcm, "AXYB_STATUS", on_status, &w);
+    axyb_calibration_t_subscription_t *sc =
+        axyb_calibration_t_subscribe(lcm, "AXYB_CALIBRATION", on_calibration, &w);
+    axyb_daemon_status_t_subscription_t *ss =
+        axyb_daemon_status_t_subscribe(lcm, "AXYB_STATUS", on_status, &w);
     printf("axyb-watch: errors of each published calibration against the truth "
            "(tolerance %g mm, %g deg)\n",
            w.tol_pos, w.tol_rot_deg);
@@ -226,6 +228,8 @@ int main(int argc, char **argv)
         if (fds[0].revents & POLLIN)
             lcm_handle(lcm);
     }
+    axyb_calibration_t_unsubscribe(lcm, sc);
+    axyb_daemon_status_t_unsubscribe(lcm, ss);
     lcm_destroy(lcm);
     close(sigfd);
     if (w.calibrations == 0) {
