@@ -86,8 +86,10 @@ inline void g_row(const Quat &ap, const Quat &b, Eigen::Matrix<double, 3, 6> *G,
 }
 
 // (22)-(24) for the pairs d.idx in the frame w. `refine`: one step of iterative refinement
-// (the final solve; the first estimate that only settles signs does without).
-Core core(const Data &d, const Quat &w, bool refine)
+// (the final solve; the first estimate that only settles signs does without). `early`: return
+// right after the first least-squares solve when y0 < kFrameTol, as the caller will change frames
+// and solve again anyway.
+Core core(const Data &d, const Quat &w, bool refine, bool early)
 {
     Core out;
     Mat6 N = Mat6::Zero();
@@ -120,6 +122,12 @@ Core core(const Data &d, const Quat &w, bool refine)
     // the sign of x0 by (17), summed with weights a0^2 (a0 * (a0 x0) = a0 (a.x + b0 y0 - b.y)).
     const double y0u = 1.0 / std::sqrt(1.0 + wv.tail<3>().squaredNorm());
     const Vec3 xu = y0u * wv.head<3>(), yu = y0u * wv.tail<3>();
+    if (early && y0u < kFrameTol) {
+        out.y = Quat(y0u, yu.x(), yu.y(), yu.z()).normalized();
+        out.x = Quat(1, 0, 0, 0);
+        out.y0 = y0u;
+        return out;
+    }
     Vec6 hr = Vec6::Zero();
     double s17 = 0.0;
     for (int i : d.idx) {
@@ -198,8 +206,9 @@ axyb_status solve_rot(const Data &d, bool refine, Solved *s, axyb_error *err)
         return set_error(err, AXYB_EDEGENERATE, -1,
                          "zhuang: no change of frame moves every A rotation away from 180 deg "
                          "(a0 = 0, eq. 21); use method shah or li");
-    Core c = core(d, w, refine);
+    Core c = core(d, w, refine, true);
     if (c.singular || std::fabs(c.y0) < kFrameTol) {
+        bool changed = false;
         // Estimate y in the original frame: from the solution, or from G's null vector when
         // y0 = 0 made G singular.
         Quat yhat = c.singular ? Quat(0.0, c.null_y.x(), c.null_y.y(), c.null_y.z())
@@ -209,9 +218,13 @@ axyb_status solve_rot(const Data &d, bool refine, Solved *s, axyb_error *err)
             const Quat w2 = best_frame(d, w, &yhat, &score);
             if (w2.coeffs() != w.coeffs() && score > 1e-12) {
                 w = w2;
-                c = core(d, w, refine);
+                changed = true;
             }
         }
+        // Solve again in full: in the new frame, or in the same one when no candidate is
+        // better (the early return above skipped the refinement and (17)).
+        if (!c.singular || changed)
+            c = core(d, w, refine, false);
     }
     if (c.singular)
         return set_error(err, AXYB_EDEGENERATE, -1,
