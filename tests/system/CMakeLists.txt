@@ -59,7 +59,7 @@ foreach(s clean dropouts moving)
     add_test(NAME replay_${s}
              COMMAND ${PROJECT_SOURCE_DIR}/tools/axyb-replay ${data}/${s}.lcm
                      --golden ${data}/${s}.golden.json --config ${data}/replay.conf
-                     --daemon $<TARGET_FILE:axybd> --timeout 60)
-    set_tests_properties(replay_${s} PROPERTIES LABELS "replay" TIMEOUT 90)
+                     --daemon $<TARGET_FILE:axybd> --timeout 20)
+    set_tests_properties(replay_${s} PROPERTIES LABELS "replay" TIMEOUT 40)
   endif()
 endforeach()
