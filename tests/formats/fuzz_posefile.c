@@ -4,8 +4,9 @@
  *   '1': axyb_poses_parse with the built-in puma560 (q1..q6 columns go through axyb_fk)
  *   '2': axyb_poses_parse with a 2-joint modified-DH model (prismatic + revolute)
  *   '3': axyb_model_parse
- * Every successful parse is checked for what the API promises: finite, valid transforms, one
- * line per pair, lines non-decreasing. */
+ * Every successful parse is checked for what the API promises: valid transforms (normalised for
+ * CSV, within the tolerance for JSON), non-negative sigmas, one line per pair, lines
+ * non-decreasing; every failure for a message and no output left behind. */
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -14,15 +15,26 @@
 #include "axyb/axyb.h"
 #include "axyb/formats.h"
 
-static void check_set(const axyb_pose_set *set)
+/* JSON when the first non-blank character (after a byte-order mark) is '['. */
+static int is_json(const char *text, size_t len)
+{
+    size_t i = len >= 3 && memcmp(text, "\xEF\xBB\xBF", 3) == 0 ? 3 : 0;
+    while (i < len && (text[i] == ' ' || text[i] == '\t' || text[i] == '\r' || text[i] == '\n'))
+        ++i;
+    return i < len && text[i] == '[';
+}
+
+static void check_set(const axyb_pose_set *set, int json)
 {
     if (set->count == 0 || set->pairs == NULL || set->lines == NULL)
         abort();
+    /* CSV quaternions and FK poses are normalised, far inside any tolerance; JSON rotations are
+     * accepted as given within the tolerance (never silently repaired). */
+    double tol = json ? AXYB_ROT_TOL : 1e-9;
     for (size_t i = 0; i < set->count; ++i) {
         axyb_error e;
-        /* Parsed poses are normalised: far inside any tolerance. */
-        if (axyb_transform_validate(&set->pairs[i].A, 1e-9, &e) != AXYB_OK ||
-            axyb_transform_validate(&set->pairs[i].B, 1e-9, &e) != AXYB_OK)
+        if (axyb_transform_validate(&set->pairs[i].A, tol, &e) != AXYB_OK ||
+            axyb_transform_validate(&set->pairs[i].B, tol, &e) != AXYB_OK)
             abort();
         if (!(set->pairs[i].sigma_pos >= 0) || !(set->pairs[i].sigma_rot >= 0))
             abort();
@@ -65,7 +77,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     }
     axyb_pose_set set;
     if (axyb_poses_parse(text, len, mp, AXYB_QUAT_TOL, &set, &err) == AXYB_OK) {
-        check_set(&set);
+        check_set(&set, is_json(text, len));
         axyb_pose_set_free(&set);
     } else if (err.message[0] == '\0' || err.line < 0 || set.pairs != NULL) {
         abort();

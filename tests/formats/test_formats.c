@@ -360,6 +360,23 @@ static void json_errors(void **state)
         expect_pose_error(cases[i].text, NULL, cases[i].line, cases[i].want);
 }
 
+/* Regression from fuzz_posefile: a JSON rotation within the tolerance is accepted exactly as
+ * given (rotations are never silently repaired); just beyond it, it is rejected. */
+static void json_rotation_tolerance(void **state)
+{
+    (void)state;
+    const char *text = "[[[[1,4e-7,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]], " JI "]]";
+    axyb_pose_set set;
+    axyb_error err;
+    assert_int_equal(axyb_poses_parse(text, strlen(text), NULL, 1e-6, &set, &err), AXYB_OK);
+    assert_near(set.pairs[0].A.R[1], 4e-7, 0);
+    assert_near(set.pairs[0].A.R[0], 1, 0);
+    axyb_pose_set_free(&set);
+    assert_int_equal(axyb_poses_parse(text, strlen(text), NULL, 1e-7, &set, &err), AXYB_EPARSE);
+    assert_int_equal(err.line, 1);
+    assert_non_null(strstr(err.message, "pair 0: A rotation: rotation is not orthonormal"));
+}
+
 /* ---- robot model INI --------------------------------------------------------------------- */
 
 static void model_file_equals_builtin(void **state)
@@ -803,6 +820,7 @@ int main(void)
         cmocka_unit_test(csv_joints),
         cmocka_unit_test(json_basic),
         cmocka_unit_test(json_errors),
+        cmocka_unit_test(json_rotation_tolerance),
         cmocka_unit_test(model_file_equals_builtin),
         cmocka_unit_test(model_units_and_types),
         cmocka_unit_test(model_errors),
