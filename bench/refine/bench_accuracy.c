@@ -16,12 +16,12 @@ static void usage(FILE *f)
     fprintf(f, "usage: bench_accuracy [--trials N] [--seed S]\n"
                "  Paper study (Table I robot, eq. (41) BASE/TOOL, Table II noise, 30 validation\n"
                "  poses); m = 3, 7, 30 and noise levels 1-3. Prints median validation errors per\n"
-               "  method and the issue-3 accuracy targets. Default 100 trials, seed 1.\n");
+               "  method and the issue-3 accuracy targets. Default 300 trials, seed 1.\n");
 }
 
 int main(int argc, char **argv)
 {
-    int trials = 100;
+    int trials = 300;
     unsigned long long seed = 1;
     for (int i = 1; i < argc; ++i) {
         if (!strcmp(argv[i], "--trials") && i + 1 < argc) {

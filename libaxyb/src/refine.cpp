@@ -95,6 +95,10 @@ constexpr std::size_t kRobustMinPairs = 6; // below this there is too little red
 constexpr double kStepTol = 1e-10;         // converged: step^T N step (in sigma units) below this
 constexpr double kSigmaTol = 1e-3; // variance components settled: relative change below this
 constexpr int kSweeps = 10;        // cap of variance-component sweeps per linearisation
+// Cap of linearisations at which the variance components are re-estimated; afterwards they stay
+// fixed. With little redundancy (m = 3: 6 of 18 rows) the joint fixed point of solution and
+// variances can creep towards a boundary (one group fitted exactly) without ever settling.
+constexpr int kMaxVceUpdates = 12;
 
 struct Data {
     lie::Pose A, B;
@@ -302,7 +306,12 @@ bool lm(Problem *P, State *s, bool robust, Lin *L0)
 {
     Lin L1;
     lin_pass(*P, *s, robust, L0);
-    double dsig = robust ? 0.0 : sigma_update(P, *L0);
+    int updates = 0;
+    double dsig = 0.0;
+    if (!robust) {
+        dsig = sigma_update(P, *L0);
+        ++updates;
+    }
     double lambda = 1e-6;
     for (;;) {
         Mat12 N;
@@ -335,8 +344,12 @@ bool lm(Problem *P, State *s, bool robust, Lin *L0)
             *s = cand;
             std::swap(*L0, L1);
             lambda = std::max(lambda * 0.1, 1e-12);
-            if (!robust)
+            if (!robust && updates < kMaxVceUpdates) {
                 dsig = sigma_update(P, *L0);
+                ++updates;
+            } else {
+                dsig = 0.0;
+            }
         } else {
             // The model predicted a decrease the data refuse: damp. When even a strongly damped
             // step cannot lower the cost, s is the minimum to working precision.
