@@ -354,6 +354,11 @@ static int handler(void *user, const char *section, const char *name, const char
     }
     if (!section_is_known(section))
         return 1; /* already reported at its header */
+    if (name[0] == '\0') {
+        /* inih accepts "= value"; found by fuzz_config (it reached a driver as option ""). */
+        error_add(p->errs, p->line, "empty key in [%s]", section);
+        return 1;
+    }
     for (int i = 0; i < p->n_seen; i++) {
         if (strcmp(p->seen[i].section, section) == 0 && strcmp(p->seen[i].key, name) == 0) {
             error_add(p->errs, p->line, "duplicate key '%s' in [%s]", name, section);

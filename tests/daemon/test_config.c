@@ -205,6 +205,19 @@ static void test_syntax_errors_each_line(void **state)
     expect_error(2, "line too long");
 }
 
+/* Regressions found by fuzz_config (tests/fuzz/corpus/fuzz_config/regress-*). */
+static void test_fuzz_regressions(void **state)
+{
+    (void)state;
+    /* "= value": an empty key reached a driver as option "". */
+    assert_int_equal(parse("[tracker]\nsource = lcm\n= x\n"), -1);
+    expect_error(3, "empty key in [tracker]");
+    static const char crash[] = "[tracker]\nsource\0= ndi\ndevice = 1\nbaud = 1152stateoints] "
+                                "ef\n=$fa%e } can0\n";
+    assert_int_equal(config_parse(crash, sizeof crash - 1, &cfg, &errs), -1);
+    expect_error(5, "empty key");
+}
+
 static void test_driver_options_passed_through(void **state)
 {
     (void)state;
@@ -286,6 +299,7 @@ int main(void)
         cmocka_unit_test(test_all_keys),
         cmocka_unit_test(test_errors_with_lines),
         cmocka_unit_test(test_syntax_errors_each_line),
+        cmocka_unit_test(test_fuzz_regressions),
         cmocka_unit_test(test_driver_options_passed_through),
         cmocka_unit_test(test_model_file),
     };
