@@ -79,7 +79,8 @@ static void test_bridge_json_count_lcm(void **state)
     lcm_t *lcm = lcm_create(URL);
     assert_non_null(lcm);
     seen s = {0, -1};
-    axyb_tracker_pose_t_subscribe(lcm, "AXYB_TRACKER", on_pose, &s);
+    axyb_tracker_pose_t_subscription_t *sub =
+        axyb_tracker_pose_t_subscribe(lcm, "AXYB_TRACKER", on_pose, &s);
     snprintf(dev, sizeof dev, "device=%s", path);
     char *argv[] = {(char *)test_bin("tools/bridge/axyb-bridge", bin, sizeof bin),
                     "ndi",
@@ -115,6 +116,7 @@ static void test_bridge_json_count_lcm(void **state)
     assert_int_equal(lines, 25);
     /* udpm on loopback may drop under load, but not the bulk of it. */
     assert_true(s.n >= 20 && s.n <= 25);
+    axyb_tracker_pose_t_unsubscribe(lcm, sub);
     lcm_destroy(lcm);
     child_stop(&sim);
 }
