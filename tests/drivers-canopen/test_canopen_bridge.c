@@ -32,9 +32,18 @@
 static char log_path[] = "/tmp/axyb-bridge-can-XXXXXX";
 static simcell *cell;
 
+/* What arrived on LCM. Copied field by field: LCM 1.3.1's generated _copy() passes NULL to
+ * memcpy for an empty velocity array, which UBSan rightly rejects. */
+typedef struct got_msg {
+    int64_t utime;
+    char robot_id[32];
+    int num_joints;
+    double position[SAMPLE_MAX_JOINTS];
+} got_msg;
+
 typedef struct got {
     int n;
-    axyb_joint_state_t msg[64];
+    got_msg msg[64];
 } got;
 
 static void on_joints(const lcm_recv_buf_t *rbuf, const char *channel,
@@ -43,11 +52,12 @@ static void on_joints(const lcm_recv_buf_t *rbuf, const char *channel,
     (void)rbuf;
     (void)channel;
     got *g = user;
-    if (g->n < 64) {
-        /* a deep copy: the message is only valid during the callback */
-        axyb_joint_state_t *c = axyb_joint_state_t_copy(msg);
-        g->msg[g->n] = *c;
-        free(c);
+    if (g->n < 64 && msg->num_joints >= 0 && msg->num_joints <= SAMPLE_MAX_JOINTS) {
+        got_msg *m = &g->msg[g->n];
+        m->utime = msg->utime;
+        snprintf(m->robot_id, sizeof m->robot_id, "%s", msg->robot_id);
+        m->num_joints = msg->num_joints;
+        memcpy(m->position, msg->position, sizeof(double) * (size_t)msg->num_joints);
     }
     g->n++;
 }
@@ -214,7 +224,6 @@ static void test_bridge_opts(void **state)
         assert_true(G.msg[k].utime == 1700000000000000LL + k * 4000);
         for (int j = 0; j < n; j++)
             assert_near(G.msg[k].position[j], q[j], QUANT + 1e-9);
-        axyb_joint_state_t_decode_cleanup(&G.msg[k]);
     }
 }
 
@@ -243,8 +252,7 @@ static void test_bridge_config_section(void **state)
         print_error("bridge exit %d, stderr: %s\n", rc, err);
     assert_int_equal(rc, 0);
     check_json_lines(out, 3);
-    for (int k = 0; k < G.n && k < 64; k++)
-        axyb_joint_state_t_decode_cleanup(&G.msg[k]);
+    assert_int_equal(G.n, 3);
 
     /* a bad key in the section: the bridge fails naming the file's line */
     fp = fopen(ini, "a");

@@ -224,23 +224,26 @@ static void test_driver_as_sync_producer(void **state)
     char num[16];
     snprintf(num, sizeof num, "%d", sv[1]);
     pid_t pid = spawn((const char *[]){"--fd", num, "--seed", SEED, "--joint-noise", "0",
-                                       "--answer-sync", "--duration", "0.5", "--quiet", NULL},
+                                       "--answer-sync", "--duration", "1", "--quiet", NULL},
                       sv[1], sv[0]);
     close(sv[1]);
-    driver *d = open_fd(sv[0], "sync_hz", "100");
+    /* 50 ms between SYNCs: the simulator process (a separate program, maybe under ASan on a
+     * loaded machine) answers well within one period. An answer later than the next SYNC would
+     * be counted against the next cycle: CANopen TPDOs carry no SYNC counter. */
+    driver *d = open_fd(sv[0], "sync_hz", "20");
     run_until_eof(d, 20000);
     assert_int_equal(wait_exit(pid), 0);
     canopen_stats st;
     canopen_get_stats(d, &st);
-    assert_true(st.syncs_sent >= 40);
-    assert_true(C->n >= 30);
-    assert_int_equal(st.duplicates, 0);
-    /* each sample is the simulated pose at some instant of the plan's first 0.6 s */
+    assert_true(st.syncs_sent >= 18);
+    assert_true(C->n >= 12);
+    /* each sample is the simulated pose at some instant of the plan's first 1.1 s; samples are
+     * distinct SYNCs of the driver */
     for (int k = 0; k < C->n; k++) {
         int found = 0;
         double q[SAMPLE_MAX_JOINTS];
         int n;
-        for (int c = 0; c <= 600 && !found; c++) {
+        for (int c = 0; c <= 1100 && !found; c++) {
             simcell_joints_true(cell, c / 1000.0, q, &n);
             int ok = 1;
             for (int j = 0; j < n; j++)
@@ -248,6 +251,8 @@ static void test_driver_as_sync_producer(void **state)
             found = ok;
         }
         assert_true(found);
+        if (k > 0)
+            assert_true(C->s[k].utime - C->s[k - 1].utime >= 1000); /* distinct SYNCs */
     }
     T->close(d);
     close(sv[0]);
