@@ -136,21 +136,25 @@ static void save_calibration(axybd *d)
     free(json);
 }
 
+/* Publishes first, then persists: the fsyncs of the state files take longer than the solve,
+ * and the pair itself is saved right after (save_pairs) either way. */
 static void solve_and_publish(axybd *d, int force_publish)
 {
     char msg[512];
     int64_t t0 = loop_mono_us();
     policy_outcome o = policy_run(d->pol, d->store, msg, sizeof msg);
-    if (o == POLICY_NOT_READY)
-        logf_("%s", msg);
-    else
-        logf_("%s (%.1f ms)", msg, (loop_mono_us() - t0) / 1e3);
+    double ms = (loop_mono_us() - t0) / 1e3;
     if (o == POLICY_SOLVED) {
-        save_calibration(d);
         publish_calibration(d);
-    } else if (o == POLICY_FAILED || force_publish) {
-        if (o == POLICY_FAILED)
-            snprintf(d->last_error, sizeof d->last_error, "%s", msg);
+        logf_("%s (%.1f ms)", msg, ms);
+        save_calibration(d);
+    } else if (o == POLICY_NOT_READY) {
+        logf_("%s", msg);
+        if (force_publish)
+            publish_calibration(d);
+    } else {
+        logf_("%s (%.1f ms)", msg, ms);
+        snprintf(d->last_error, sizeof d->last_error, "%s", msg);
         publish_calibration(d);
     }
 }
@@ -243,8 +247,8 @@ static void drain_station(axybd *d)
               store_count(d->store), ev.by_command ? " (capture command)" : "", p->tracker_samples,
               p->tracker_visible, p->joint_samples, p->spread_pos, p->spread_rot * 180 / M_PI,
               dropped ? "; store full, oldest pair dropped" : "");
-        save_pairs(d);
         solve_and_publish(d, 0);
+        save_pairs(d);
     }
 }
 
@@ -338,7 +342,19 @@ static void teardown_io(axybd *d)
 
 static int setup_io(axybd *d)
 {
-    const char *url = d->cfg.lcm_url[0] ? d->cfg.lcm_url : NULL;
+    /* udpm's receive buffer defaults to the kernel's rmem_default (~200 KiB), which overflows at
+     * a few thousand messages per second when the loop is briefly busy (a solve, an fsync).
+     * Unless the URL says otherwise, ask for 2 MiB (the kernel caps it at rmem_max). */
+    char url_buf[CONFIG_STR + 64];
+    const char *url = d->cfg.lcm_url[0] ? d->cfg.lcm_url : getenv("LCM_DEFAULT_URL");
+    if (url == NULL || url[0] == '\0')
+        url = "udpm://239.255.76.67:7667?ttl=0"; /* LCM's own default */
+    if (strncmp(url, "udpm://", 7) == 0 && strstr(url, "recv_buf_size=") == NULL) {
+        snprintf(url_buf, sizeof url_buf, "%s%crecv_buf_size=%d", url, strchr(url, '?') ? '&' : '?',
+                 2 << 20);
+        url = url_buf;
+    }
+    logf_("lcm: %s", url);
     d->lcm = lcm_create(url);
     if (d->lcm == NULL) {
         set_error(d, "lcm_create(%s) failed", url ? url : "default URL");

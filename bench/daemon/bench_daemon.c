@@ -9,7 +9,9 @@
  *     interval), compared with what was sent.
  *  4. Peak RSS: VmHWM from /proc/PID/status at the end.
  *
- * Usage: bench_daemon [--seconds S] [--port P] [--axybd PATH] */
+ * Usage: bench_daemon [--seconds S] [--port P] [--axybd PATH] [--recv-buf BYTES]
+ * --recv-buf appends LCM's recv_buf_size=BYTES to the daemon's URL (SO_RCVBUF; the kernel caps it
+ * at net.core.rmem_max). */
 #include <errno.h>
 #include <fcntl.h>
 #include <math.h>
@@ -181,6 +183,7 @@ int main(int argc, char **argv)
     double seconds = 20;
     int port = 7851;
     const char *axybd = AXYB_BINARY_DIR "/daemon/axybd";
+    long recv_buf = 0;
     for (int i = 1; i + 1 < argc; i += 2) {
         if (strcmp(argv[i], "--seconds") == 0)
             seconds = atof(argv[i + 1]);
@@ -188,6 +191,8 @@ int main(int argc, char **argv)
             port = atoi(argv[i + 1]);
         else if (strcmp(argv[i], "--axybd") == 0)
             axybd = argv[i + 1];
+        else if (strcmp(argv[i], "--recv-buf") == 0)
+            recv_buf = atol(argv[i + 1]);
     }
     char dir[] = "/tmp/axybd-bench-XXXXXX";
     if (mkdtemp(dir) == NULL)
@@ -197,7 +202,11 @@ int main(int argc, char **argv)
     snprintf(logp, sizeof logp, "%s/axybd.log", dir);
     snprintf(url, sizeof url, "udpm://239.255.76.67:%d?ttl=0", port);
     FILE *f = fopen(conf, "w");
-    fprintf(f, "[lcm]\nurl = %s\n[state]\ndirectory = %s/state\n", url, dir);
+    if (recv_buf > 0)
+        fprintf(f, "[lcm]\nurl = %s&recv_buf_size=%ld\n[state]\ndirectory = %s/state\n", url,
+                recv_buf, dir);
+    else
+        fprintf(f, "[lcm]\nurl = %s\n[state]\ndirectory = %s/state\n", url, dir);
     fclose(f);
 
     bench b;
