@@ -2,7 +2,8 @@
  *
  * Options (the `[tracker]` section of axybd's config, or `axyb-bridge ndi --opt key=value`):
  *   device      serial device path, e.g. /dev/ttyUSB0, a pty or a symlink to one (required)
- *   baud        rate after COMM: 9600 14400 19200 38400 57600 115200 921600 1228739 (115200)
+ *   baud        rate after COMM: 9600 19200 38400 57600 115200 921600 (115200); the NDI rates
+ *               14400 and 1228739 have no termios constant and are refused
  *   mode        tx | bx: text or binary tracking replies (bx)
  *   rate_hz     polling rate, 1..1000 (60)
  *   handle      port handle to report, hex (e.g. 0A); empty = every enabled handle

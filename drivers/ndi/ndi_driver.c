@@ -119,6 +119,13 @@ static int parse_options(driver *d, const driver_option *opts, size_t n, char *e
                          o->line, v);
                 return -1;
             }
+            if (!ndi_serial_baud_supported((int)v)) {
+                snprintf(err, el,
+                         "line %d: baud = %ld: an NDI rate, but this host's termios has no "
+                         "constant for it",
+                         o->line, v);
+                return -1;
+            }
             d->baud = (int)v;
         } else if (strcmp(o->key, "mode") == 0) {
             if (strcmp(o->value, "tx") == 0)

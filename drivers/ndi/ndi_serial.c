@@ -27,6 +27,11 @@ static speed_t to_speed(int baud)
     return (speed_t)-1;
 }
 
+int ndi_serial_baud_supported(int baud)
+{
+    return to_speed(baud) != (speed_t)-1;
+}
+
 int ndi_serial_get_baud(int fd)
 {
     struct termios t;

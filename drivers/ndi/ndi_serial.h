@@ -9,6 +9,8 @@
 int ndi_serial_open(const char *path, char *err, size_t err_len);
 /* Sets input and output rate (the host retune after COMM). 0 or -1 with err. */
 int ndi_serial_set_baud(int fd, int baud, char *err, size_t err_len);
+/* 1 when termios has a rate constant for baud (14400 and 1228739 have none on Linux). */
+int ndi_serial_baud_supported(int baud);
 /* The rate the termios of fd reports (cfgetospeed), in baud; -1 when unknown. */
 int ndi_serial_get_baud(int fd);
 /* 1 when fd is a Unix98 pseudo-terminal slave (character major 136..143). */
