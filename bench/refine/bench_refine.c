@@ -103,7 +103,7 @@ int main(int argc, char **argv)
     study_noise_level(1, &noise);
     printf("bench_refine (%s): median time per call, us\n",
            pinned ? "pinned to cpu 0" : "unpinned");
-    printf("%6s  %-44s %10s %6s  %s\n", "m", "what", "time_us", "iters", "target");
+    printf("%6s  %-48s %10s %6s  %s\n", "m", "what", "time_us", "iters", "target");
     static const size_t ms[2] = {10, 1000};
     for (int mi = 0; mi < 2; ++mi) {
         const size_t m = ms[mi];
@@ -155,9 +155,42 @@ int main(int argc, char **argv)
             j.X0 = cases[c].refine_only ? &start.X : NULL;
             j.Y0 = cases[c].refine_only ? &start.Y : NULL;
             const double t = time_job(&j, rounds, inner);
-            printf("%6zu  %-44s %10.1f %6d  %s\n", m, cases[c].what, t, j.iterations,
+            printf("%6zu  %-48s %10.1f %6d  %s\n", m, cases[c].what, t, j.iterations,
                    cases[c].refine_only ? target : "");
         }
+        /* Every 10th pair corrupted by 30 mm and 5 deg: the robust path with the Huber stage,
+         * the linear restart on inliers (auto) and the degeneracy check of the inlier set. */
+        for (size_t i = 0; i < m; i += 10) {
+            const double w[3] = {0, 0, 5.0 * M_PI / 180.0};
+            axyb_transform d, a = p[i].A;
+            axyb_rotation_exp(w, d.R);
+            d.t[0] = d.t[1] = d.t[2] = 0;
+            axyb_transform_compose(&d, &a, &p[i].A);
+            memcpy(p[i].A.t, a.t, sizeof a.t);
+            p[i].A.t[0] += 30.0;
+        }
+        axyb_options_default(&j.opt);
+        if (axyb_solve(p, m, &j.opt, &start, NULL, &err) != AXYB_OK) {
+            fprintf(stderr, "bench_refine: auto with outliers: %s\n", err.message);
+            return 1;
+        }
+        const int outliers = start.outliers;
+        j.opt.method = start.initial;
+        if (axyb_solve(p, m, &j.opt, &start, NULL, &err) != AXYB_OK) {
+            fprintf(stderr, "bench_refine: %s: %s\n", axyb_method_name(j.opt.method), err.message);
+            return 1;
+        }
+        axyb_options_default(&j.opt);
+        j.opt.method = AXYB_METHOD_ML;
+        j.X0 = &start.X;
+        j.Y0 = &start.Y;
+        double t = time_job(&j, rounds, inner); /* before printf: it sets j.iterations */
+        printf("%6zu  %-48s %10.1f %6d  %s (%d of %zu flagged)\n", m,
+               "refine + covariance, 10% outliers (robust)", t, j.iterations, target, outliers, m);
+        j.opt.method = AXYB_METHOD_AUTO;
+        j.X0 = j.Y0 = NULL;
+        t = time_job(&j, rounds, inner);
+        printf("%6zu  %-48s %10.1f %6d\n", m, "axyb_solve auto, 10% outliers", t, j.iterations);
         free(p);
     }
     return 0;

@@ -38,19 +38,18 @@ void pair_linearize(const lie::Pose &tool, const lie::Pose &base, const lie::Pos
     const Vec3 t_pred = out->u + base.t;
     out->r_rot = lie::log_so3(A.R * R_pred.transpose());
     out->r_pos = A.t - t_pred;
-    // R_pred -> Exp(phi) R_pred gives r_rot = Log(Exp(r0) Exp(-phi)) ~ r0 - Jr^-1(r0) phi; a tool
-    // rotation d enters as phi = R_C d (R_C Exp(d) R_tool = Exp(R_C d) R_C R_tool).
-    out->J_base_rot = -lie::jr_inv_so3(out->r_rot);
-    out->J_tool_rot = out->J_base_rot * out->RC;
 }
 
 void pair_dense(const PairLin &l, Vec6 *r, Mat6x12 *J)
 {
     r->head<3>() = l.r_rot;
     r->tail<3>() = l.r_pos;
+    // R_pred -> Exp(phi) R_pred gives r_rot = Log(Exp(r0) Exp(-phi)) ~ r0 - Jr^-1(r0) phi; a tool
+    // rotation d enters as phi = R_C d (R_C Exp(d) R_tool = Exp(R_C d) R_C R_tool).
+    const Mat3 Jb = -lie::jr_inv_so3(l.r_rot);
     J->setZero();
-    J->block<3, 3>(0, 0) = l.J_tool_rot;
-    J->block<3, 3>(0, 6) = l.J_base_rot;
+    J->block<3, 3>(0, 0) = Jb * l.RC;
+    J->block<3, 3>(0, 6) = Jb;
     J->block<3, 3>(3, 3) = -l.RC;
     J->block<3, 3>(3, 6) = lie::hat(l.u);
     J->block<3, 3>(3, 9) = -Mat3::Identity();
@@ -58,30 +57,37 @@ void pair_dense(const PairLin &l, Vec6 *r, Mat6x12 *J)
 
 void normal_add_rot(const PairLin &l, double w, Mat12 *N, Vec12 *g)
 {
-    // J = [Jt 0 Jb 0] with Jt = Jb R_C.
-    const Mat3 P = w * (l.J_base_rot.transpose() * l.J_base_rot);
-    const Mat3 RCtP = l.RC.transpose() * P;
-    N->block<3, 3>(0, 0).noalias() += RCtP * l.RC;
-    N->block<3, 3>(0, 6) += RCtP;
-    N->block<3, 3>(6, 6) += P;
-    const Vec3 gb = w * (l.J_base_rot.transpose() * l.r_rot);
-    g->segment<3>(0).noalias() += l.RC.transpose() * gb;
-    g->segment<3>(6) += gb;
+    // J = [-M R_C, 0, -M, 0] with M = Jr^-1(r): J^T J needs only P = M^T M = I + k [r]x^2 =
+    // (1 - k th^2) I + k r r^T, and J^T r = [-R_C^T r, 0, -r, 0] since M^T r = r.
+    const Vec3 &r = l.r_rot;
+    const double th2 = r.squaredNorm();
+    const double k = lie::jr_inv_gram(th2);
+    const double a = w * (1.0 - k * th2), wk = w * k;
+    const Vec3 v = l.RC.transpose() * r;
+    N->block<3, 3>(0, 0).diagonal().array() += a;
+    N->block<3, 3>(0, 0).noalias() += wk * v * v.transpose();
+    N->block<3, 3>(0, 6) += a * l.RC.transpose();
+    N->block<3, 3>(0, 6).noalias() += wk * v * r.transpose();
+    N->block<3, 3>(6, 6).diagonal().array() += a;
+    N->block<3, 3>(6, 6).noalias() += wk * r * r.transpose();
+    g->segment<3>(0) -= w * v;
+    g->segment<3>(6) -= w * r;
 }
 
 void normal_add_pos(const PairLin &l, double w, Mat12 *N, Vec12 *g)
 {
-    // J = [0 -R_C [u]x -I].
-    const Mat3 U = lie::hat(l.u);
+    // J = [0 -R_C [u]x -I]; R_C^T [u]x = [R_C^T u]x R_C^T.
     const Mat3 RCt = l.RC.transpose();
+    const Vec3 &u = l.u;
     N->block<3, 3>(3, 3).diagonal().array() += w;
-    N->block<3, 3>(3, 6).noalias() -= w * (RCt * U);
+    N->block<3, 3>(3, 6).noalias() -= w * (lie::hat(RCt * u) * RCt);
     N->block<3, 3>(3, 9) += w * RCt;
-    N->block<3, 3>(6, 6) += w * (l.u.squaredNorm() * Mat3::Identity() - l.u * l.u.transpose());
-    N->block<3, 3>(6, 9) += w * U;
+    N->block<3, 3>(6, 6).diagonal().array() += w * u.squaredNorm();
+    N->block<3, 3>(6, 6).noalias() -= w * u * u.transpose();
+    N->block<3, 3>(6, 9) += w * lie::hat(u);
     N->block<3, 3>(9, 9).diagonal().array() += w;
     g->segment<3>(3).noalias() -= w * (RCt * l.r_pos);
-    g->segment<3>(6) += w * l.r_pos.cross(l.u);
+    g->segment<3>(6) += w * l.r_pos.cross(u);
     g->segment<3>(9) -= w * l.r_pos;
 }
 
@@ -93,6 +99,7 @@ constexpr double kReject = 5.0;            // gross outlier: |r|/sigma beyond th
 constexpr double kChi3Median = 1.5382;     // median of |r|/sigma for an isotropic 3-D Gaussian
 constexpr std::size_t kRobustMinPairs = 6; // below this there is too little redundancy to judge
 constexpr double kStepTol = 1e-10;         // converged: step^T N step (in sigma units) below this
+constexpr double kRobustStepTol = 1e-4;    // the Huber stage only prepares the classification
 constexpr double kSigmaTol = 1e-3; // variance components settled: relative change below this
 constexpr int kSweeps = 10;        // cap of variance-component sweeps per linearisation
 // Cap of linearisations at which the variance components are re-estimated; afterwards they stay
@@ -329,7 +336,7 @@ bool lm(Problem *P, State *s, bool robust, Lin *L0)
         }
         const Vec12 step = -llt.solve(g);
         const double dn = step.dot(N * step);
-        if (dn < kStepTol && dsig < kSigmaTol)
+        if (dn < (robust ? kRobustStepTol : kStepTol) && dsig < kSigmaTol)
             return true;
         if (P->iterations >= P->max_iter)
             return false;

@@ -24,12 +24,12 @@ using Mat12 = Eigen::Matrix<double, 12, 12>;
 //   d r_rot / d tool_rot = -Jr^-1(r_rot) R_C,  d r_rot / d base_rot = -Jr^-1(r_rot),
 //   d r_pos / d tool_trans = -R_C,  d r_pos / d base_rot = [u]x,  d r_pos / d base_trans = -I,
 // all other blocks zero.
+// The rotation blocks are not stored: with M = Jr^-1(r_rot), M^T r_rot = r_rot and
+// M^T M = I + k [r_rot]x^2 (lie::jr_inv_gram), so the normal equations need only r_rot and R_C.
 struct PairLin {
     Vec3 r_rot, r_pos;
-    Mat3 J_tool_rot; // d r_rot / d tool_rot
-    Mat3 J_base_rot; // d r_rot / d base_rot
-    Mat3 RC;         // R_Y R_B
-    Vec3 u;          // t_pred - t_Y
+    Mat3 RC; // R_Y R_B
+    Vec3 u;  // t_pred - t_Y
 };
 
 void pair_linearize(const lie::Pose &tool, const lie::Pose &base, const lie::Pose &A,

@@ -105,6 +105,17 @@ inline Mat3 jr_inv_so3(const Vec3 &w)
     return Mat3::Identity() + 0.5 * W + b * (W * W);
 }
 
+// k with Jr(w)^-T Jr(w)^-1 = I + k hat(w)^2. With M = I + W/2 + b W^2 (jr_inv_so3) and
+// W^4 = -th^2 W^2: M^T M = (I + b W^2)^2 - W^2/4 = I + (2b - 1/4 - b^2 th^2) W^2.
+inline double jr_inv_gram(double th2)
+{
+    if (th2 < 1e-6)
+        return -1.0 / 12.0 - th2 / 240.0;
+    const double th = std::sqrt(th2);
+    const double b = 1.0 / th2 - (1.0 + std::cos(th)) / (2.0 * th * std::sin(th));
+    return 2.0 * b - 0.25 - b * b * th2;
+}
+
 // A rigid pose T_a_b = (R, t): p_a = R p_b + t.
 struct Pose {
     Mat3 R = Mat3::Identity();

@@ -100,6 +100,10 @@ void test_right_jacobian(void **state)
             if (e1 > 1e-8 || e2 > 1e-8)
                 fail_msg("angle %g: Jr^-1 error %g, Jr error %g", a, e1, e2);
             assert_true(max_abs(lie::jr_so3(w) * lie::jr_inv_so3(w) - Mat3::Identity()) < 1e-12);
+            // The closed form of Jr^-T Jr^-1 that the normal equations use.
+            const Mat3 M = lie::jr_inv_so3(w), W = lie::hat(w);
+            const Mat3 gram = Mat3::Identity() + lie::jr_inv_gram(w.squaredNorm()) * W * W;
+            assert_true(max_abs(M.transpose() * M - gram) < 1e-12);
         }
     }
 }

@@ -348,6 +348,13 @@ static void test_bad_input(void **state)
     double sd[3];
     assert_int_equal(axyb_predict_tool_std(&res, &p[0].B, sd, &err), AXYB_EINVAL);
     assert_non_null(strstr(err.message, "covariance"));
+    /* A non-finite flange pose is refused by name. */
+    o.covariance = 1;
+    assert_int_equal(axyb_solve(p, 8, &o, &res, NULL, &err), AXYB_OK);
+    axyb_transform bad = p[0].B;
+    bad.t[1] = INFINITY;
+    assert_int_equal(axyb_predict_tool_std(&res, &bad, sd, &err), AXYB_EINPUT);
+    assert_non_null(strstr(err.message, "B translation"));
     /* A linear method has no covariance either. */
     o.method = AXYB_METHOD_ZHUANG;
     o.covariance = 1;
@@ -389,6 +396,42 @@ static void test_refine_from_perturbed(void **state)
     assert_non_null(strstr(err.message, "converge"));
 }
 
+/* The iteration cap: ml reports non-convergence, auto falls back to its best linear estimate
+ * (refined = 0, no covariance) and still fills the residuals. */
+static void test_iteration_cap(void **state)
+{
+    (void)state;
+    td_rng r = {18};
+    td_cell c;
+    td_cell_random(&r, &c);
+    enum { M = 12 };
+    axyb_pair ex[M], p[M];
+    td_pairs_exact(&r, &c, ex, M);
+    td_pairs_noisy(&r, ex, p, M, 0.05 * DEG, 0.2);
+    axyb_options o;
+    axyb_options_default(&o);
+    o.max_iterations = 1;
+    o.method = AXYB_METHOD_ML;
+    axyb_result res;
+    axyb_residual resid[M];
+    axyb_error err;
+    assert_int_equal(axyb_solve(p, M, &o, &res, resid, &err), AXYB_ENOCONVERGE);
+    assert_non_null(strstr(err.message, "1 iterations"));
+    o.method = AXYB_METHOD_AUTO;
+    resid[3].position = -1;
+    assert_int_equal(axyb_solve(p, M, &o, &res, resid, &err), AXYB_OK);
+    assert_int_equal(res.method, AXYB_METHOD_AUTO);
+    assert_int_equal(res.refined, 0);
+    assert_int_equal(res.has_covariance, 0);
+    assert_true(res.initial == AXYB_METHOD_ZHUANG || res.initial == AXYB_METHOD_SHAH ||
+                res.initial == AXYB_METHOD_LI);
+    assert_true(resid[3].position >= 0 && res.rms_position > 0);
+    /* With the default cap the same data refine. */
+    o.max_iterations = 100;
+    assert_int_equal(axyb_solve(p, M, &o, &res, resid, &err), AXYB_OK);
+    assert_int_equal(res.refined, 1);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -399,6 +442,7 @@ int main(void)
         cmocka_unit_test(test_given_sigmas),
         cmocka_unit_test(test_monte_carlo_covariance),
         cmocka_unit_test(test_bad_input),
+        cmocka_unit_test(test_iteration_cap),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
