@@ -138,7 +138,11 @@ static void on_tracker_lcm(const lcm_recv_buf_t *rbuf, const char *channel, void
 {
     input *ip = user;
     axyb_tracker_pose_t m;
+    memset(&m, 0, sizeof m);
     if (axyb_tracker_pose_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0) {
+        /* The generated decoder returns without freeing what it allocated so far; on a zeroed
+         * message its cleanup frees exactly that. */
+        axyb_tracker_pose_t_decode_cleanup(&m);
         ip->owner->c.undecodable++;
         note(ip->owner, channel, "undecodable payload (truncated, or not axyb_tracker_pose_t)");
         return;
@@ -162,7 +166,13 @@ static void on_joints_lcm(const lcm_recv_buf_t *rbuf, const char *channel, void 
     input *ip = user;
     inputs *in = ip->owner;
     axyb_joint_state_t m;
+    memset(&m, 0, sizeof m);
     if (axyb_joint_state_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0) {
+        if (m.num_joints < 0)
+            m.num_joints = 0; /* cleanup walks the arrays by these counts */
+        if (m.num_velocities < 0)
+            m.num_velocities = 0;
+        axyb_joint_state_t_decode_cleanup(&m);
         in->c.undecodable++;
         note(in, channel, "undecodable payload (truncated, or not axyb_joint_state_t)");
         return;

@@ -72,8 +72,9 @@ void h_init(harness *h, int port, const char *extra_config)
     fclose(f);
     h->lcm = lcm_create(h->url);
     assert_non_null(h->lcm);
-    axyb_daemon_status_t_subscribe(h->lcm, "AXYB_STATUS", on_status, h);
-    axyb_calibration_t_subscribe(h->lcm, "AXYB_CALIBRATION", on_calibration, h);
+    h->status_sub = axyb_daemon_status_t_subscribe(h->lcm, "AXYB_STATUS", on_status, h);
+    h->calibration_sub =
+        axyb_calibration_t_subscribe(h->lcm, "AXYB_CALIBRATION", on_calibration, h);
     h->pid = -1;
     axyb_error e;
     assert_int_equal(axyb_model_builtin("puma560", &h->model, &e), AXYB_OK);
@@ -95,6 +96,8 @@ void h_cleanup(harness *h)
         axyb_daemon_status_t_destroy(h->status);
     if (h->calibration)
         axyb_calibration_t_destroy(h->calibration);
+    axyb_daemon_status_t_unsubscribe(h->lcm, h->status_sub);
+    axyb_calibration_t_unsubscribe(h->lcm, h->calibration_sub);
     lcm_destroy(h->lcm);
     if (getenv("AXYBD_TEST_KEEP") == NULL) {
         char cmd[256];

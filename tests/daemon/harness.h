@@ -27,6 +27,8 @@ typedef struct harness {
     axyb_daemon_status_t *status;
     axyb_calibration_t *calibration;
     int calibrations; /* how many were received */
+    axyb_daemon_status_t_subscription_t *status_sub;
+    axyb_calibration_t_subscription_t *calibration_sub;
     /* the synthetic cell */
     axyb_robot_model model;
     axyb_transform base_in_world, tool_in_flange;
