@@ -4,11 +4,23 @@
 
 #include <cstddef>
 #include <cstdio>
+#include <cstring>
+#include <type_traits>
 
 #include "internal.hpp"
 
 namespace axyb
 {
+
+// The integer in a C enum field. C callers may store any int there; in C++ reading a value outside
+// the enum's range through the enum type is undefined (UBSan flags it), so bad values are read as
+// the underlying integer and rejected by name.
+template <class E> inline long enum_value(const E &e)
+{
+    std::underlying_type_t<E> v;
+    std::memcpy(&v, &e, sizeof v);
+    return (long)v;
+}
 
 // A rigid transform p_a = R p_b + t with Eigen types (the C struct stores R row-major).
 struct Pose {

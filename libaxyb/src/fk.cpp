@@ -86,17 +86,18 @@ axyb_status axyb_model_validate(const axyb_robot_model *model, axyb_error *err)
 {
     if (model == nullptr)
         return set_error(err, AXYB_EINVAL, -1, "axyb_model_validate: NULL model");
-    if (model->convention != AXYB_DH_STANDARD && model->convention != AXYB_DH_MODIFIED)
-        return set_error(err, AXYB_EINVAL, -1, "robot model: unknown DH convention %d",
-                         (int)model->convention);
+    const long conv = enum_value(model->convention);
+    if (conv != AXYB_DH_STANDARD && conv != AXYB_DH_MODIFIED)
+        return set_error(err, AXYB_EINVAL, -1, "robot model: unknown DH convention %ld", conv);
     if (model->joints < 1 || model->joints > AXYB_MAX_JOINTS)
         return set_error(err, AXYB_EINVAL, -1, "robot model: %d joints, must be 1..%d",
                          model->joints, AXYB_MAX_JOINTS);
     for (int j = 0; j < model->joints; ++j) {
         const axyb_dh_link &l = model->link[j];
-        if (l.type != AXYB_JOINT_REVOLUTE && l.type != AXYB_JOINT_PRISMATIC)
-            return set_error(err, AXYB_EINVAL, j, "robot model: joint %d has unknown type %d",
-                             j + 1, (int)l.type);
+        const long type = enum_value(l.type);
+        if (type != AXYB_JOINT_REVOLUTE && type != AXYB_JOINT_PRISMATIC)
+            return set_error(err, AXYB_EINVAL, j, "robot model: joint %d has unknown type %ld",
+                             j + 1, type);
         const double v[4] = {l.theta, l.d, l.a, l.alpha};
         static const char *const names[4] = {"theta", "d", "a", "alpha"};
         for (int k = 0; k < 4; ++k)

@@ -191,8 +191,9 @@ extern "C" {
 
 const char *axyb_method_name(axyb_method method)
 {
-    if ((int)method >= 0 && (int)method < 5)
-        return kMethodNames[(int)method];
+    const long k = enum_value(method);
+    if (k >= 0 && k < 5)
+        return kMethodNames[k];
     return "unknown";
 }
 
@@ -288,8 +289,9 @@ axyb_status axyb_solve(const axyb_pair *pairs, size_t m, const axyb_options *opt
         axyb_options_default(&def);
         opt = &def;
     }
-    if ((int)opt->method < 0 || (int)opt->method > 4)
-        return set_error(err, AXYB_EINVAL, -1, "axyb_solve: unknown method %d", (int)opt->method);
+    const long method = enum_value(opt->method);
+    if (method < 0 || method > 4)
+        return set_error(err, AXYB_EINVAL, -1, "axyb_solve: unknown method %ld", method);
     if (!(opt->tol > 0.0) || !std::isfinite(opt->tol))
         return set_error(err, AXYB_EINVAL, -1, "axyb_solve: tol must be > 0 (got %g)", opt->tol);
     try {
