@@ -158,6 +158,29 @@ static double proc_cpu_s(pid_t pid)
     return (double)(ut + st) / sysconf(_SC_CLK_TCK);
 }
 
+/* CPU seconds of each thread (the main loop, LCM's receive thread), for the split. */
+static int thread_cpu(pid_t pid, double *cpu, int max)
+{
+    char path[96];
+    int n = 0;
+    for (int tid = pid; tid < pid + 64 && n < max; tid++) {
+        snprintf(path, sizeof path, "/proc/%d/task/%d/stat", (int)pid, tid);
+        FILE *f = fopen(path, "r");
+        if (f == NULL)
+            continue;
+        char buf[1024];
+        size_t len = fread(buf, 1, sizeof buf - 1, f);
+        fclose(f);
+        buf[len] = '\0';
+        char *p = strrchr(buf, ')');
+        unsigned long ut = 0, st = 0;
+        if (p &&
+            sscanf(p + 2, "%*c %*d %*d %*d %*d %*d %*u %*u %*u %*u %*u %lu %lu", &ut, &st) == 2)
+            cpu[n++] = (double)(ut + st) / sysconf(_SC_CLK_TCK);
+    }
+    return n;
+}
+
 static long proc_kb(pid_t pid, const char *key)
 {
     char path[64], line[256];
@@ -239,6 +262,8 @@ int main(int argc, char **argv)
     /* 1 + 2: real time, 1 kHz each, stations. */
     const double rate = 1000, dwell = 1.5, move = 0.5;
     int ticks = (int)(seconds * rate);
+    double th0[8] = {0}, th1[8] = {0};
+    int nth = thread_cpu(b.pid, th0, 8);
     double cpu0 = proc_cpu_s(b.pid), t0 = mono();
     int per_station = (int)((dwell + move) * rate), n_dwell = (int)(dwell * rate);
     int64_t still_since = 0;
@@ -265,6 +290,7 @@ int main(int argc, char **argv)
         pump_until(&b, t0 + (i + 1) / rate);
     }
     double cpu1 = proc_cpu_s(b.pid), t1 = mono();
+    thread_cpu(b.pid, th1, 8);
     pump_until(&b, mono() + 1.5);
     double cpu_pct = 100 * (cpu1 - cpu0) / (t1 - t0);
     long rss_cpu_phase = proc_kb(b.pid, "VmHWM:");
@@ -274,6 +300,9 @@ int main(int argc, char **argv)
     printf("cpu: %.2f %% of one core at 1 kHz tracker + 1 kHz joints over %.1f s "
            "(%d pairs, %d calibrations)\n",
            cpu_pct, t1 - t0, b.status_pairs, b.calibrations);
+    for (int i = 0; i < nth; i++)
+        printf("cpu: thread %d (%s): %.2f %%\n", i, i == 0 ? "main loop" : "LCM receive",
+               100 * (th1[i] - th0[i]) / (t1 - t0));
     if (b.n_lat > 0) {
         qsort(b.lat, (size_t)b.n_lat, sizeof b.lat[0], cmp_double);
         printf("latency station end -> calibration received: median %.2f ms, max %.2f ms over %d "
