@@ -51,6 +51,7 @@ typedef struct axybd {
     int running;
     int exit_code;
     int lcm_errors; /* consecutive */
+    int replay;     /* the LCM URL is file://: a log is the input, publishing has nowhere to go */
     uint64_t undecodable_commands;
     int64_t dropped_samples_extra; /* samples dropped outside the station (none so far) */
 
@@ -107,7 +108,7 @@ static void publish_calibration(axybd *d)
 {
     axyb_calibration_t msg;
     policy_message(d->pol, loop_real_us(), &msg);
-    if (axyb_calibration_t_publish(d->lcm, d->cfg.calibration_channel, &msg) != 0)
+    if (axyb_calibration_t_publish(d->lcm, d->cfg.calibration_channel, &msg) != 0 && !d->replay)
         set_error(d, "%s: publish failed", d->cfg.calibration_channel);
 }
 
@@ -204,7 +205,7 @@ static void publish_status(axybd *d, int64_t now)
     char last[512];
     snprintf(last, sizeof last, "%s", d->last_error[0] ? d->last_error : ic.last_error);
     m.last_error = last;
-    if (axyb_daemon_status_t_publish(d->lcm, d->cfg.status_channel, &m) != 0)
+    if (axyb_daemon_status_t_publish(d->lcm, d->cfg.status_channel, &m) != 0 && !d->replay)
         logf_("%s: publish failed", d->cfg.status_channel);
     d->tracker_count = d->joints_count = 0;
     d->status_last_mono = now;
@@ -355,6 +356,9 @@ static int setup_io(axybd *d)
         url = url_buf;
     }
     logf_("lcm: %s", url);
+    /* LCM's file provider (lcm-logger logs, axyb-replay) reads the log as input; lcm_handle
+     * fails for good at its end, which is then the end of the run. */
+    d->replay = strncmp(url, "file://", 7) == 0;
     d->lcm = lcm_create(url);
     if (d->lcm == NULL) {
         set_error(d, "lcm_create(%s) failed", url ? url : "default URL");
@@ -523,6 +527,11 @@ static void handle_lcm(axybd *d)
         if (r > 0) {
             d->lcm_errors = 0;
             continue;
+        }
+        if (r < 0 && d->replay) {
+            logf_("end of log: exiting");
+            d->running = 0;
+            break;
         }
         if (r < 0 && ++d->lcm_errors == LCM_ERROR_LIMIT)
             set_error(d, "lcm_handle keeps failing: the loop is unhealthy");

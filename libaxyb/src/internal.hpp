@@ -8,7 +8,8 @@
 
 #include "axyb/solve.h"
 
-namespace axyb {
+namespace axyb
+{
 
 using Mat3 = Eigen::Matrix3d;
 using Vec3 = Eigen::Vector3d;

@@ -269,10 +269,40 @@ static void test_bridge_config_section(void **state)
     unlink(ini);
 }
 
+/* A candump log that ends: the bridge stops by itself, exit 0 without --count and 1 when the
+ * log holds fewer samples than --count asked for. */
+static void test_bridge_input_ends(void **state)
+{
+    (void)state;
+    char opt[128];
+    snprintf(opt, sizeof opt, "candump=%s", log_path);
+    static char out[262144], err[8192];
+    memset(&G, 0, sizeof G);
+    int rc = run_bridge((const char *[]){"canopen", "--opt", opt, "--opt", "candump_pace=fast",
+                                         "--json", "--lcm-url", LCM_URL, NULL},
+                        out, sizeof out, err, sizeof err, &G);
+    if (rc != 0)
+        print_error("bridge exit %d, stderr: %s\n", rc, err);
+    assert_int_equal(rc, 0);
+    assert_non_null(strstr(err, "input ended after"));
+    int lines = 0;
+    for (const char *p = out; (p = strchr(p, '\n')) != NULL; p++)
+        lines++;
+    assert_true(lines >= 240 && lines <= 260); /* 1 s at 250 Hz */
+
+    memset(&G, 0, sizeof G);
+    rc = run_bridge((const char *[]){"canopen", "--opt", opt, "--opt", "candump_pace=fast",
+                                     "--count", "100000", "--lcm-url", LCM_URL, NULL},
+                    out, sizeof out, err, sizeof err, &G);
+    assert_int_equal(rc, 1);
+    assert_non_null(strstr(err, "input ended after"));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_bridge_opts),
+        cmocka_unit_test(test_bridge_input_ends),
         cmocka_unit_test(test_bridge_config_section),
     };
     return cmocka_run_group_tests(tests, setup, teardown);

@@ -61,7 +61,9 @@ static void usage(FILE *f)
             "  --help              this text\n"
             "\n"
             "Link changes and, at exit, the driver's counters are logged on stderr.\n"
-            "Exit status: 0 after --count samples or on a signal, 1 on error, 2 on a usage "
+            "Exit status: 0 after --count samples, on a signal or when the input ends (without "
+            "--count),\n"
+            "1 on error or when the input ends before --count samples, 2 on a usage "
             "error.\n");
 }
 
@@ -348,7 +350,18 @@ int main(int argc, char **argv)
                     st.last_error[0] ? ": " : "", st.last_error);
             last = l;
         }
+        if (b.count > 0 && b.emitted >= b.count)
+            break; /* the timer delivered the last ones */
         dl = b.type->next_deadline(d);
+        if (dl < 0 && b.type->fd(d) < 0) {
+            /* Nothing to poll and no timer: the input has ended (a candump log replayed to its
+             * end, an fd closed by its writer). Drivers that retry keep a deadline. */
+            fprintf(stderr, "axyb-bridge: %s: input ended after %ld samples\n", b.type->name,
+                    b.emitted);
+            if (b.count > 0)
+                rc = 1; /* fewer samples than --count asked for */
+            break;
+        }
         now = mono_us();
         int timeout = 1000;
         if (dl >= 0)
