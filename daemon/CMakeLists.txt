@@ -19,4 +19,8 @@ target_link_libraries(axybd PRIVATE axybd_core)
 include(GNUInstallDirs)
 install(TARGETS axybd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES axybd.service DESTINATION lib/systemd/system)
-install(FILES axybd.conf DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/axyb)
+# The unit reads /etc/axyb/axybd.conf whatever the prefix (GNUInstallDirs would say
+# /usr/local/etc); an existing configuration is the operator's and is not overwritten.
+install(CODE "if(NOT EXISTS \"\$ENV{DESTDIR}/etc/axyb/axybd.conf\")
+  file(INSTALL \"${CMAKE_CURRENT_SOURCE_DIR}/axybd.conf\" DESTINATION \"/etc/axyb\")
+endif()")
