@@ -5,6 +5,9 @@
 # The simulated cell on its own (no daemon): plan, motion, noise, dropouts, truth files.
 axyb_add_test(NAME simcell SOURCES test_simcell.c LIBS axyb_simcell axyb_formats LABELS sim
               TIMEOUT 60)
+# The cell's shared command-line options (simcell_option, the parsers, the help fragment).
+axyb_add_test(NAME simcell_options SOURCES test_simcell_options.c LIBS axyb_simcell LABELS sim
+              TIMEOUT 30)
 
 if(NOT TARGET axybd)
   message(STATUS "tests/system: no axybd target yet, system tests skipped")

@@ -48,8 +48,6 @@ typedef struct options {
 
 static void usage(FILE *f)
 {
-    simcell_config d;
-    simcell_config_default(&d);
     fprintf(f,
             "Usage: " PROG " [OPTION]... (--fd N | --candump FILE | --interface IF)\n"
             "Writes the CANopen frames of a simulated robot's joint encoders: per cycle a SYNC\n"
@@ -64,13 +62,9 @@ static void usage(FILE *f)
             "  --candump FILE      a candump -L log ('-' = stdout); timestamps are simulated\n"
             "                      (from --start-utime), never paced\n"
             "  --interface IF      a SocketCAN interface (CAN_RAW); needs a kernel with AF_CAN\n"
-            "\n"
-            "  --truth FILE        BASE and TOOL from a calibration.json-shaped file\n"
-            "  --seed N            plan and noise seed (default %" PRIu64 ")\n"
-            "  --stations K        stations in the plan (default %d)\n"
-            "  --dwell S           seconds still at each station (default %g)\n"
-            "  --move S            seconds of motion between stations (default %g)\n"
-            "  --joint-noise DEG   joint readings: U[-a,a] (default %g)\n"
+            "\n");
+    simcell_options_help(f, SIMCELL_OPT_TRUTH | SIMCELL_OPT_PLAN | SIMCELL_OPT_JOINT_NOISE);
+    fprintf(f,
             "  --rate HZ           SYNC cycles per second (default 250)\n"
             "  --duration S        simulated seconds (default: the plan, stations * (dwell+move))\n"
             "  --counts-per-rev N  encoder counts per joint revolution (default 1048576 = 2^20,\n"
@@ -106,35 +100,32 @@ static void usage(FILE *f)
             "  robot_id = NAME                             copied into every sample\n"
             "\n"
             "Exit status: 0 after --duration or on SIGINT/SIGTERM, 1 on error (including a\n"
-            "receiver that went away, or no AF_CAN for --interface), 2 on bad usage.\n",
-            d.seed, d.stations, d.dwell_s, d.move_s, d.joint_noise_deg);
+            "receiver that went away, or no AF_CAN for --interface), 2 on bad usage.\n");
 }
 
+/* A simulator option's number: the shared parsers, their error on stderr. */
 static int parse_double(const char *opt, const char *s, double lo, double hi, double *out)
 {
-    char *end;
-    errno = 0;
-    double v = strtod(s, &end);
-    if (errno || end == s || *end || !(v >= lo && v <= hi)) {
-        fprintf(stderr, PROG ": --%s: '%s' is not a number in [%g, %g]\n", opt, s, lo, hi);
+    char err[160];
+    if (simcell_parse_double(opt, s, lo, hi, out, err, sizeof err) != 0) {
+        fprintf(stderr, PROG ": %s\n", err);
         return -1;
     }
-    *out = v;
     return 0;
 }
 
 static int parse_long(const char *opt, const char *s, long lo, long hi, long *out)
 {
-    char *end;
-    errno = 0;
-    long v = strtol(s, &end, 10);
-    if (errno || end == s || *end || v < lo || v > hi) {
-        fprintf(stderr, PROG ": --%s: '%s' is not an integer in [%ld, %ld]\n", opt, s, lo, hi);
+    char err[160];
+    if (simcell_parse_long(opt, s, lo, hi, out, err, sizeof err) != 0) {
+        fprintf(stderr, PROG ": %s\n", err);
         return -1;
     }
-    *out = v;
     return 0;
 }
+
+/* getopt value of every option simcell_option handles (outside the char range). */
+#define OPT_CELL 256
 
 static int set_output(options *o, output out)
 {
@@ -151,12 +142,12 @@ static int options_parse(int argc, char **argv, options *o)
     static const struct option longs[] = {{"fd", required_argument, 0, 'F'},
                                           {"candump", required_argument, 0, 'C'},
                                           {"interface", required_argument, 0, 'I'},
-                                          {"truth", required_argument, 0, 't'},
-                                          {"seed", required_argument, 0, 's'},
-                                          {"stations", required_argument, 0, 'k'},
-                                          {"dwell", required_argument, 0, 'd'},
-                                          {"move", required_argument, 0, 'm'},
-                                          {"joint-noise", required_argument, 0, 'q'},
+                                          {"truth", required_argument, 0, OPT_CELL},
+                                          {"seed", required_argument, 0, OPT_CELL},
+                                          {"stations", required_argument, 0, OPT_CELL},
+                                          {"dwell", required_argument, 0, OPT_CELL},
+                                          {"move", required_argument, 0, OPT_CELL},
+                                          {"joint-noise", required_argument, 0, OPT_CELL},
                                           {"rate", required_argument, 0, 'r'},
                                           {"duration", required_argument, 0, 'D'},
                                           {"counts-per-rev", required_argument, 0, 'c'},
@@ -201,32 +192,13 @@ static int options_parse(int argc, char **argv, options *o)
             }
             o->ifname = optarg;
             break;
-        case 't':
-            o->truth = optarg;
-            break;
-        case 's': {
-            char *end;
-            errno = 0;
-            unsigned long long v = strtoull(optarg, &end, 10);
-            bad = errno || end == optarg || *end || optarg[0] == '-';
+        case OPT_CELL: {
+            char err[160];
+            bad = simcell_option(name, optarg, &o->cell, &o->truth, err, sizeof err) != 1;
             if (bad)
-                fprintf(stderr, PROG ": --seed: '%s' is not an unsigned integer\n", optarg);
-            o->cell.seed = v;
+                fprintf(stderr, PROG ": %s\n", err);
             break;
         }
-        case 'k':
-            bad = parse_long(name, optarg, 1, 10000, &l);
-            o->cell.stations = (int)l;
-            break;
-        case 'd':
-            bad = parse_double(name, optarg, 1e-3, 1e6, &o->cell.dwell_s);
-            break;
-        case 'm':
-            bad = parse_double(name, optarg, 1e-3, 1e6, &o->cell.move_s);
-            break;
-        case 'q':
-            bad = parse_double(name, optarg, 0, 90, &o->cell.joint_noise_deg);
-            break;
         case 'r':
             bad = parse_double(name, optarg, 0.1, 10000, &o->rate);
             break;

@@ -47,11 +47,9 @@
 typedef struct options {
     const char *link;
     const char *truth;
-    uint64_t seed;
+    simcell_config cell;
     int mode; /* 0 any, 1 tx only, 2 bx only */
     double speed, frame_hz;
-    int stations;
-    double dwell, move, dropout;
     int bad_crc_every, truncate_every, garbage_every;
     double unplug_after, unplug_for;
     int quiet;
@@ -88,20 +86,19 @@ static void usage(FILE *f)
             "and prints the device path as its first line on stdout. Poses come from the same\n"
             "simulated cell as axyb-sim-cell (same --truth/--seed describe the same motion).\n"
             "\n"
-            "  --link PATH          keep a symlink PATH -> the pty (repointed after a replug)\n"
-            "  --truth FILE         BASE and TOOL from a calibration.json-shaped file\n"
-            "  --seed N             plan and noise seed (default 1)\n"
-            "  --mode any|tx|bx     tracking replies supported; the other gets ERROR01 (any)\n"
-            "  --speed F            simulated time runs F times faster than real time (1)\n"
-            "  --frame-hz HZ        camera frame rate, the frame counter's rate (60)\n"
-            "  --stations K --dwell S --move S --dropout P   the plan (simcell defaults)\n"
-            "  --bad-crc-every N    corrupt the CRC of every Nth tracking reply\n"
-            "  --truncate-every N   send only the first half of every Nth tracking reply\n"
-            "  --garbage-every N    write 7 noise bytes before every Nth tracking reply\n"
-            "  --unplug-after S     close the pty S s after TSTART (once; SIGUSR1: now)\n"
-            "  --unplug-for S       how long it stays closed (1)\n"
-            "  --quiet              no log lines on stderr\n"
-            "  --help               this text\n"
+            "  --link PATH         keep a symlink PATH -> the pty (repointed after a replug)\n");
+    simcell_options_help(f, SIMCELL_OPT_TRUTH | SIMCELL_OPT_PLAN | SIMCELL_OPT_DROPOUT);
+    fprintf(f,
+            "  --mode any|tx|bx    tracking replies supported; the other gets ERROR01 (any)\n"
+            "  --speed F           simulated time runs F times faster than real time (1)\n"
+            "  --frame-hz HZ       camera frame rate, the frame counter's rate (60)\n"
+            "  --bad-crc-every N   corrupt the CRC of every Nth tracking reply\n"
+            "  --truncate-every N  send only the first half of every Nth tracking reply\n"
+            "  --garbage-every N   write 7 noise bytes before every Nth tracking reply\n"
+            "  --unplug-after S    close the pty S s after TSTART (once; SIGUSR1: now)\n"
+            "  --unplug-for S      how long it stays closed (1)\n"
+            "  --quiet             no log lines on stderr\n"
+            "  --help              this text\n"
             "\n"
             "Break stand-in: a NUL byte or the command RESET. The host's baud switch is checked\n"
             "through the pty's termios (a command at the wrong rate gets noise).\n"
@@ -111,23 +108,24 @@ static void usage(FILE *f)
 
 static int num(const char *opt, const char *s, double lo, double hi, double *v)
 {
-    char *end;
-    double x = strtod(s, &end);
-    if (end == s || *end || !(x >= lo && x <= hi)) {
-        fprintf(stderr, "axyb-sim-ndi: --%s: '%s' is not a number in [%g, %g]\n", opt, s, lo, hi);
+    char err[160];
+    if (simcell_parse_double(opt, s, lo, hi, v, err, sizeof err) != 0) {
+        fprintf(stderr, "axyb-sim-ndi: %s\n", err);
         return -1;
     }
-    *v = x;
     return 0;
 }
+
+/* getopt value of every option simcell_option handles (outside the char range). */
+#define OPT_CELL 256
 
 static int parse_args(int argc, char **argv, options *o)
 {
     static const struct option lo[] = {
-        {"link", 1, 0, 'l'},          {"truth", 1, 0, 't'},         {"seed", 1, 0, 's'},
+        {"link", 1, 0, 'l'},          {"truth", 1, 0, OPT_CELL},    {"seed", 1, 0, OPT_CELL},
         {"mode", 1, 0, 'm'},          {"speed", 1, 0, 'S'},         {"frame-hz", 1, 0, 'f'},
-        {"stations", 1, 0, 'k'},      {"dwell", 1, 0, 'd'},         {"move", 1, 0, 'v'},
-        {"dropout", 1, 0, 'p'},       {"bad-crc-every", 1, 0, 'b'}, {"truncate-every", 1, 0, 'T'},
+        {"stations", 1, 0, OPT_CELL}, {"dwell", 1, 0, OPT_CELL},    {"move", 1, 0, OPT_CELL},
+        {"dropout", 1, 0, OPT_CELL},  {"bad-crc-every", 1, 0, 'b'}, {"truncate-every", 1, 0, 'T'},
         {"garbage-every", 1, 0, 'g'}, {"unplug-after", 1, 0, 'u'},  {"unplug-for", 1, 0, 'U'},
         {"quiet", 0, 0, 'q'},         {"help", 0, 0, 'h'},          {0, 0, 0, 0}};
     int c;
@@ -139,14 +137,10 @@ static int parse_args(int argc, char **argv, options *o)
         case 'l':
             o->link = optarg;
             break;
-        case 't':
-            o->truth = optarg;
-            break;
-        case 's': {
-            char *end;
-            o->seed = strtoull(optarg, &end, 10);
-            if (end == optarg || *end) {
-                fprintf(stderr, "axyb-sim-ndi: --seed: '%s' is not an unsigned integer\n", optarg);
+        case OPT_CELL: {
+            char err[160];
+            if (simcell_option(name, optarg, &o->cell, &o->truth, err, sizeof err) != 1) {
+                fprintf(stderr, "axyb-sim-ndi: %s\n", err);
                 return -1;
             }
             break;
@@ -178,14 +172,6 @@ static int parse_args(int argc, char **argv, options *o)
                 o->speed = v;
             else if (c == 'f')
                 o->frame_hz = v;
-            else if (c == 'k')
-                o->stations = (int)v;
-            else if (c == 'd')
-                o->dwell = v;
-            else if (c == 'v')
-                o->move = v;
-            else if (c == 'p')
-                o->dropout = v;
             else if (c == 'b')
                 o->bad_crc_every = (int)v;
             else if (c == 'T')
@@ -499,36 +485,19 @@ static int on_input(sim *s)
 
 int main(int argc, char **argv)
 {
-    options o = {.seed = 1,
-                 .speed = 1,
-                 .frame_hz = 60,
-                 .unplug_for = 1,
-                 .stations = -1,
-                 .dwell = -1,
-                 .move = -1,
-                 .dropout = -1};
+    options o = {.speed = 1, .frame_hz = 60, .unplug_for = 1};
+    simcell_config_default(&o.cell);
     if (parse_args(argc, argv, &o) != 0) {
         fprintf(stderr, "Try 'axyb-sim-ndi --help'.\n");
         return 2;
     }
-    simcell_config cfg;
-    simcell_config_default(&cfg);
     char err[256];
-    if (o.truth && simcell_load_truth(o.truth, &cfg, err, sizeof err) != 0) {
+    if (o.truth && simcell_load_truth(o.truth, &o.cell, err, sizeof err) != 0) {
         fprintf(stderr, "axyb-sim-ndi: %s\n", err);
         return 1;
     }
-    cfg.seed = o.seed;
-    if (o.stations > 0)
-        cfg.stations = o.stations;
-    if (o.dwell >= 0)
-        cfg.dwell_s = o.dwell;
-    if (o.move >= 0)
-        cfg.move_s = o.move;
-    if (o.dropout >= 0)
-        cfg.dropout_prob = o.dropout;
     sim s = {.o = &o, .master = -1, .slave = -1, .cached_frame = -1};
-    if (simcell_create(&cfg, &s.cell, err, sizeof err) != 0) {
+    if (simcell_create(&o.cell, &s.cell, err, sizeof err) != 0) {
         fprintf(stderr, "axyb-sim-ndi: %s\n", err);
         return 1;
     }

@@ -49,24 +49,16 @@ static void usage(FILE *f)
             "Publishes a simulated robot cell on LCM: joint states of a PUMA 560 moving through\n"
             "a plan of stations, and the tracker's poses of its tool, A = BASE * FK(q) * TOOL.\n"
             "Messages are paced by the real clock and stamped with CLOCK_REALTIME (utime, us).\n"
-            "\n"
-            "  --truth FILE        BASE and TOOL from a calibration.json-shaped file\n"
-            "                      (base_in_world.matrix, tool_in_flange.matrix, 4x4 row-major)\n"
-            "  --seed N            plan and noise seed (default %" PRIu64 ")\n"
-            "  --stations K        stations in the plan (default %d)\n"
-            "  --dwell S           seconds the robot stands still at a station (default %g)\n"
-            "  --move S            seconds of motion between stations (default %g)\n"
+            "\n");
+    simcell_options_help(f, SIMCELL_OPT_TRUTH | SIMCELL_OPT_PLAN);
+    fprintf(f,
             "  --speed F           simulated time runs F times faster than real time (default 1);\n"
             "                      message rates stay as given\n"
             "  --joints-hz HZ      joint state rate (default 250)\n"
-            "  --tracker-hz HZ     tracker pose rate (default 200)\n"
-            "  --noise-rot DEG     tracker: U[-a,a] on each Z-Y-Z Euler angle (default %g)\n"
-            "  --noise-pos MM      tracker: U[-a,a] on each coordinate (default %g)\n"
-            "  --joint-noise DEG   joint readings: U[-a,a] (default %g)\n"
-            "  --dropout P         probability a tracker sample is not visible (default %g)\n"
-            "  --moving-station K  the robot creeps during station K (0-based; default none)\n"
-            "  --creep DEG_S       creep rate of every joint at that station (default %g)\n"
-            "  --hidden-station K  the target is hidden during station K (default none)\n"
+            "  --tracker-hz HZ     tracker pose rate (default 200)\n");
+    simcell_options_help(f, SIMCELL_OPT_TRACKER_NOISE | SIMCELL_OPT_JOINT_NOISE |
+                                SIMCELL_OPT_DROPOUT | SIMCELL_OPT_EVENTS);
+    fprintf(f,
             "  --lcm-url URL       LCM URL (default: LCM_DEFAULT_URL, else LCM's default)\n"
             "  --joints-channel C  (default AXYB_JOINTS)\n"
             "  --tracker-channel C (default AXYB_TRACKER)\n"
@@ -75,59 +67,44 @@ static void usage(FILE *f)
             "  --help              this text\n"
             "\n"
             "Default truth: BASE and TOOL of eq. (41a), (41b) of Zhuang, Roth & Sudhakar (1994),\n"
-            "orthonormalised (nearest rotation); lengths in mm:\n",
-            d.seed, d.stations, d.dwell_s, d.move_s, d.noise_rot_deg, d.noise_pos,
-            d.joint_noise_deg, d.dropout_prob, d.creep_deg_s);
+            "orthonormalised (nearest rotation); lengths in mm:\n");
     print_transform(f, "BASE = base_in_world = T_world_base", &d.base_in_world);
     print_transform(f, "TOOL = tool_in_flange = T_flange_tool", &d.tool_in_flange);
     fprintf(f, "Exit status: 0 after the plan (--once) or on SIGINT/SIGTERM, 1 on error, 2 on "
                "bad usage.\n");
 }
 
+/* A simulator option's number: the shared parser, its error on stderr. */
 static int parse_double(const char *opt, const char *s, double lo, double hi, double *out)
 {
-    char *end;
-    errno = 0;
-    double v = strtod(s, &end);
-    if (errno || end == s || *end || !(v >= lo && v <= hi)) {
-        fprintf(stderr, "axyb-sim-cell: --%s: '%s' is not a number in [%g, %g]\n", opt, s, lo, hi);
+    char err[160];
+    if (simcell_parse_double(opt, s, lo, hi, out, err, sizeof err) != 0) {
+        fprintf(stderr, "axyb-sim-cell: %s\n", err);
         return -1;
     }
-    *out = v;
     return 0;
 }
 
-static int parse_int(const char *opt, const char *s, long lo, long hi, long *out)
-{
-    char *end;
-    errno = 0;
-    long v = strtol(s, &end, 10);
-    if (errno || end == s || *end || v < lo || v > hi) {
-        fprintf(stderr, "axyb-sim-cell: --%s: '%s' is not an integer in [%ld, %ld]\n", opt, s, lo,
-                hi);
-        return -1;
-    }
-    *out = v;
-    return 0;
-}
+/* getopt value of every option simcell_option handles (outside the char range). */
+#define OPT_CELL 256
 
 static int options_parse(int argc, char **argv, options *o)
 {
-    static const struct option longs[] = {{"truth", required_argument, 0, 't'},
-                                          {"seed", required_argument, 0, 's'},
-                                          {"stations", required_argument, 0, 'k'},
-                                          {"dwell", required_argument, 0, 'd'},
-                                          {"move", required_argument, 0, 'm'},
+    static const struct option longs[] = {{"truth", required_argument, 0, OPT_CELL},
+                                          {"seed", required_argument, 0, OPT_CELL},
+                                          {"stations", required_argument, 0, OPT_CELL},
+                                          {"dwell", required_argument, 0, OPT_CELL},
+                                          {"move", required_argument, 0, OPT_CELL},
                                           {"speed", required_argument, 0, 'x'},
                                           {"joints-hz", required_argument, 0, 'J'},
                                           {"tracker-hz", required_argument, 0, 'T'},
-                                          {"noise-rot", required_argument, 0, 'r'},
-                                          {"noise-pos", required_argument, 0, 'p'},
-                                          {"joint-noise", required_argument, 0, 'q'},
-                                          {"dropout", required_argument, 0, 'o'},
-                                          {"moving-station", required_argument, 0, 'M'},
-                                          {"creep", required_argument, 0, 'c'},
-                                          {"hidden-station", required_argument, 0, 'H'},
+                                          {"noise-rot", required_argument, 0, OPT_CELL},
+                                          {"noise-pos", required_argument, 0, OPT_CELL},
+                                          {"joint-noise", required_argument, 0, OPT_CELL},
+                                          {"dropout", required_argument, 0, OPT_CELL},
+                                          {"moving-station", required_argument, 0, OPT_CELL},
+                                          {"creep", required_argument, 0, OPT_CELL},
+                                          {"hidden-station", required_argument, 0, OPT_CELL},
                                           {"lcm-url", required_argument, 0, 'u'},
                                           {"joints-channel", required_argument, 0, 'j'},
                                           {"tracker-channel", required_argument, 0, 'a'},
@@ -143,33 +120,15 @@ static int options_parse(int argc, char **argv, options *o)
     o->joints_channel = "AXYB_JOINTS";
     o->tracker_channel = "AXYB_TRACKER";
     int c, idx;
-    long l;
+    char err[160];
     while ((c = getopt_long(argc, argv, "h", longs, &idx)) != -1) {
         const char *name = c == '?' || c == 'h' ? "" : longs[idx].name;
         int bad = 0;
         switch (c) {
-        case 't':
-            o->truth = optarg;
-            break;
-        case 's': {
-            char *end;
-            errno = 0;
-            unsigned long long v = strtoull(optarg, &end, 10);
-            bad = errno || end == optarg || *end || optarg[0] == '-';
+        case OPT_CELL:
+            bad = simcell_option(name, optarg, &o->cell, &o->truth, err, sizeof err) != 1;
             if (bad)
-                fprintf(stderr, "axyb-sim-cell: --seed: '%s' is not an unsigned integer\n", optarg);
-            o->cell.seed = v;
-            break;
-        }
-        case 'k':
-            bad = parse_int(name, optarg, 1, 10000, &l);
-            o->cell.stations = (int)l;
-            break;
-        case 'd':
-            bad = parse_double(name, optarg, 1e-3, 1e6, &o->cell.dwell_s);
-            break;
-        case 'm':
-            bad = parse_double(name, optarg, 1e-3, 1e6, &o->cell.move_s);
+                fprintf(stderr, "axyb-sim-cell: %s\n", err);
             break;
         case 'x':
             bad = parse_double(name, optarg, 1e-3, 1e3, &o->speed);
@@ -179,29 +138,6 @@ static int options_parse(int argc, char **argv, options *o)
             break;
         case 'T':
             bad = parse_double(name, optarg, 0.1, 1e5, &o->tracker_hz);
-            break;
-        case 'r':
-            bad = parse_double(name, optarg, 0, 90, &o->cell.noise_rot_deg);
-            break;
-        case 'p':
-            bad = parse_double(name, optarg, 0, 1e6, &o->cell.noise_pos);
-            break;
-        case 'q':
-            bad = parse_double(name, optarg, 0, 90, &o->cell.joint_noise_deg);
-            break;
-        case 'o':
-            bad = parse_double(name, optarg, 0, 1, &o->cell.dropout_prob);
-            break;
-        case 'M':
-            bad = parse_int(name, optarg, -1, 9999, &l);
-            o->cell.moving_station = (int)l;
-            break;
-        case 'c':
-            bad = parse_double(name, optarg, -1e3, 1e3, &o->cell.creep_deg_s);
-            break;
-        case 'H':
-            bad = parse_int(name, optarg, -1, 9999, &l);
-            o->cell.hidden_station = (int)l;
             break;
         case 'u':
             o->lcm_url = optarg;

@@ -9,6 +9,7 @@
 #define AXYB_SIMCELL_H
 
 #include <stddef.h>
+#include <stdio.h>
 #include <stdint.h>
 
 #include "axyb/axyb.h"
@@ -56,5 +57,32 @@ int simcell_station_at(const simcell *c, double t);
 void simcell_station_joints(const simcell *c, int k, double *q);
 /* Noise-free A(t) = BASE * FK(q(t)) * TOOL. Returns 0, or -1 if the model cannot be evaluated. */
 int simcell_pose_true(const simcell *c, double t, axyb_transform *A);
+
+/* Command-line options of the cell, shared by every simulator (simcell_options.c). A program
+ * lists the ones it takes in its getopt table under their names: truth, seed, stations, dwell,
+ * move, noise-rot, noise-pos, joint-noise, dropout, moving-station, creep, hidden-station.
+ * simcell_option applies option `name` (without "--") with argument `arg` to cfg (truth: stores
+ * arg in *truth, to be read with simcell_load_truth after parsing). Returns 1 if applied, 0 if
+ * name is not a cell option (nothing changed), -1 if arg is bad: err then reads
+ * "--NAME: 'ARG' is not a number in [LO, HI]" (or an integer / unsigned integer). */
+int simcell_option(const char *name, const char *arg, simcell_config *cfg, const char **truth,
+                   char *err, size_t err_len);
+
+/* The number parsers behind it, for a simulator's own options: the whole of s must be a number
+ * (integer, base 10) in [lo, hi], else -1 with the error text above naming --opt and s. */
+int simcell_parse_double(const char *opt, const char *s, double lo, double hi, double *out,
+                         char *err, size_t err_len);
+int simcell_parse_long(const char *opt, const char *s, long lo, long hi, long *out, char *err,
+                       size_t err_len);
+
+/* Groups of those options, for simcell_options_help: it writes their --help lines (22-column
+ * layout, defaults from simcell_config_default) for the groups in `which`, in this order. */
+#define SIMCELL_OPT_TRUTH         0x01u /* --truth */
+#define SIMCELL_OPT_PLAN          0x02u /* --seed --stations --dwell --move */
+#define SIMCELL_OPT_TRACKER_NOISE 0x04u /* --noise-rot --noise-pos */
+#define SIMCELL_OPT_JOINT_NOISE   0x08u /* --joint-noise */
+#define SIMCELL_OPT_DROPOUT       0x10u /* --dropout */
+#define SIMCELL_OPT_EVENTS        0x20u /* --moving-station --creep --hidden-station */
+void simcell_options_help(FILE *f, unsigned which);
 
 #endif

@@ -1,0 +1,133 @@
+/* The command-line options of the simulated cell, shared by axyb-sim-cell, axyb-sim-can and
+ * axyb-sim-ndi so that the same --truth/--seed/plan means the same thing, with the same ranges
+ * and the same error texts, in every simulator. */
+#include <errno.h>
+#include <inttypes.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "simcell.h"
+
+int simcell_parse_double(const char *opt, const char *s, double lo, double hi, double *out,
+                         char *err, size_t err_len)
+{
+    char *end;
+    errno = 0;
+    double v = strtod(s, &end);
+    if (errno || end == s || *end || !(v >= lo && v <= hi)) {
+        snprintf(err, err_len, "--%s: '%s' is not a number in [%g, %g]", opt, s, lo, hi);
+        return -1;
+    }
+    *out = v;
+    return 0;
+}
+
+int simcell_parse_long(const char *opt, const char *s, long lo, long hi, long *out, char *err,
+                       size_t err_len)
+{
+    char *end;
+    errno = 0;
+    long v = strtol(s, &end, 10);
+    if (errno || end == s || *end || v < lo || v > hi) {
+        snprintf(err, err_len, "--%s: '%s' is not an integer in [%ld, %ld]", opt, s, lo, hi);
+        return -1;
+    }
+    *out = v;
+    return 0;
+}
+
+static int parse_int(const char *opt, const char *s, long lo, long hi, int *out, char *err,
+                     size_t err_len)
+{
+    long v;
+    if (simcell_parse_long(opt, s, lo, hi, &v, err, err_len) != 0)
+        return -1;
+    *out = (int)v;
+    return 0;
+}
+
+static int parse_seed(const char *s, uint64_t *out, char *err, size_t err_len)
+{
+    char *end;
+    errno = 0;
+    unsigned long long v = strtoull(s, &end, 10);
+    /* strtoull accepts "-1" as ULLONG_MAX; a negative seed is a typo, not a wish. */
+    if (errno || end == s || *end || s[0] == '-') {
+        snprintf(err, err_len, "--seed: '%s' is not an unsigned integer", s);
+        return -1;
+    }
+    *out = v;
+    return 0;
+}
+
+int simcell_option(const char *name, const char *arg, simcell_config *cfg, const char **truth,
+                   char *err, size_t err_len)
+{
+    int rc;
+    if (strcmp(name, "truth") == 0) {
+        *truth = arg;
+        return 1;
+    }
+    if (strcmp(name, "seed") == 0)
+        rc = parse_seed(arg, &cfg->seed, err, err_len);
+    else if (strcmp(name, "stations") == 0)
+        rc = parse_int(name, arg, 1, 10000, &cfg->stations, err, err_len);
+    else if (strcmp(name, "dwell") == 0)
+        rc = simcell_parse_double(name, arg, 1e-3, 1e6, &cfg->dwell_s, err, err_len);
+    else if (strcmp(name, "move") == 0)
+        rc = simcell_parse_double(name, arg, 1e-3, 1e6, &cfg->move_s, err, err_len);
+    else if (strcmp(name, "noise-rot") == 0)
+        rc = simcell_parse_double(name, arg, 0, 90, &cfg->noise_rot_deg, err, err_len);
+    else if (strcmp(name, "noise-pos") == 0)
+        rc = simcell_parse_double(name, arg, 0, 1e6, &cfg->noise_pos, err, err_len);
+    else if (strcmp(name, "joint-noise") == 0)
+        rc = simcell_parse_double(name, arg, 0, 90, &cfg->joint_noise_deg, err, err_len);
+    else if (strcmp(name, "dropout") == 0)
+        rc = simcell_parse_double(name, arg, 0, 1, &cfg->dropout_prob, err, err_len);
+    else if (strcmp(name, "moving-station") == 0)
+        rc = parse_int(name, arg, -1, 9999, &cfg->moving_station, err, err_len);
+    else if (strcmp(name, "creep") == 0)
+        rc = simcell_parse_double(name, arg, -1e3, 1e3, &cfg->creep_deg_s, err, err_len);
+    else if (strcmp(name, "hidden-station") == 0)
+        rc = parse_int(name, arg, -1, 9999, &cfg->hidden_station, err, err_len);
+    else {
+        snprintf(err, err_len, "--%s: not an option of the simulated cell", name);
+        return 0;
+    }
+    return rc == 0 ? 1 : -1;
+}
+
+void simcell_options_help(FILE *f, unsigned which)
+{
+    simcell_config d;
+    simcell_config_default(&d);
+    if (which & SIMCELL_OPT_TRUTH)
+        fprintf(f, "  --truth FILE        BASE and TOOL from a calibration.json-shaped file\n"
+                   "                      (base_in_world.matrix, tool_in_flange.matrix, 4x4 "
+                   "row-major)\n");
+    if (which & SIMCELL_OPT_PLAN)
+        fprintf(f,
+                "  --seed N            plan and noise seed (default %" PRIu64 ")\n"
+                "  --stations K        stations in the plan (default %d)\n"
+                "  --dwell S           seconds the robot stands still at a station (default %g)\n"
+                "  --move S            seconds of motion between stations (default %g)\n",
+                d.seed, d.stations, d.dwell_s, d.move_s);
+    if (which & SIMCELL_OPT_TRACKER_NOISE)
+        fprintf(f,
+                "  --noise-rot DEG     tracker: U[-a,a] on each Z-Y-Z Euler angle (default %g)\n"
+                "  --noise-pos MM      tracker: U[-a,a] on each coordinate (default %g)\n",
+                d.noise_rot_deg, d.noise_pos);
+    if (which & SIMCELL_OPT_JOINT_NOISE)
+        fprintf(f, "  --joint-noise DEG   joint readings: U[-a,a] (default %g)\n",
+                d.joint_noise_deg);
+    if (which & SIMCELL_OPT_DROPOUT)
+        fprintf(f,
+                "  --dropout P         probability a tracker sample is not visible (default %g)\n",
+                d.dropout_prob);
+    if (which & SIMCELL_OPT_EVENTS)
+        fprintf(f,
+                "  --moving-station K  the robot creeps during station K (0-based; default none)\n"
+                "  --creep DEG_S       creep rate of every joint at that station (default %g)\n"
+                "  --hidden-station K  the target is hidden during station K (default none)\n",
+                d.creep_deg_s);
+}
