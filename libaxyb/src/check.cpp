@@ -88,19 +88,20 @@ bool half_turn_ambiguity(const std::vector<Rel> &rel, const Vec3 &u)
     return any_perp;
 }
 
-int count_distinct(const std::vector<Eigen::Vector4d> &q)
+int count_distinct(const std::vector<Eigen::Quaterniond> &qa)
 {
     // Canonical sign: largest-magnitude component positive, so nearby rotations get nearby
     // 4-vectors. Sort by a fixed generic projection; two rotations within kAngleEps have
     // quaternions within kAngleEps/2, hence projections within kAngleEps/2.
     const Eigen::Vector4d dir = Eigen::Vector4d(0.5377, 0.1832, -0.2258, 0.7862).normalized();
-    const std::size_t m = q.size();
+    const std::size_t m = qa.size();
     std::vector<std::pair<double, std::size_t>> key(m);
     std::vector<Eigen::Vector4d> c(m);
     for (std::size_t i = 0; i < m; ++i) {
+        const Eigen::Vector4d q(qa[i].w(), qa[i].x(), qa[i].y(), qa[i].z());
         Eigen::Index k;
-        q[i].cwiseAbs().maxCoeff(&k);
-        c[i] = q[i][k] < 0.0 ? Eigen::Vector4d(-q[i]) : q[i];
+        q.cwiseAbs().maxCoeff(&k);
+        c[i] = q[k] < 0.0 ? Eigen::Vector4d(-q) : q;
         key[i] = {c[i].dot(dir), i};
     }
     // Bucket (counting) sort on the key, then insertion sort of the nearly sorted result:
@@ -148,18 +149,19 @@ namespace axyb
 {
 
 axyb_status check_pairs(const axyb_pair *pairs, std::size_t m, axyb_diagnostics *diag,
-                        axyb_error *err)
+                        axyb_error *err, std::vector<Eigen::Quaterniond> *qa)
 {
     axyb_diagnostics &d = *diag;
     d.pairs = (int)m;
     d.degenerate = 0;
-    std::vector<Eigen::Vector4d> q(m);
+    std::vector<Eigen::Quaterniond> own;
+    std::vector<Eigen::Quaterniond> &q = qa != nullptr ? *qa : own;
+    q.resize(m);
     Mat3 S = Mat3::Zero();
     for (std::size_t i = 0; i < m; ++i) {
         const Mat3RowCMap RA(pairs[i].A.R);
         S += RA;
-        const Eigen::Quaterniond e = quat_from_rotation(RA);
-        q[i] = Eigen::Vector4d(e.w(), e.x(), e.y(), e.z());
+        q[i] = quat_from_rotation(RA);
     }
     d.distinct_rotations = count_distinct(q);
 
@@ -169,16 +171,14 @@ axyb_status check_pairs(const axyb_pair *pairs, std::size_t m, axyb_diagnostics 
     std::vector<Rel> rel;
     rel.reserve(m);
     const double te = std::tan(0.5 * kAngleEps);
-    const Eigen::Quaterniond a0(m ? q[0][0] : 1.0, m ? q[0][1] : 0, m ? q[0][2] : 0,
-                                m ? q[0][3] : 0);
+    const Eigen::Quaterniond a0 = m ? q[0] : Eigen::Quaterniond(1, 0, 0, 0);
     int moving = 0;
     bool any_half = false;
     double kmin = INFINITY, kmax = -INFINITY;
     std::size_t imin = 0, imax = 0;
     std::vector<Eigen::Vector2d> nw(m);
     for (std::size_t i = 1; i < m; ++i) {
-        const Eigen::Quaterniond r =
-            a0.conjugate() * Eigen::Quaterniond(q[i][0], q[i][1], q[i][2], q[i][3]);
+        const Eigen::Quaterniond r = a0.conjugate() * q[i];
         const double n = r.vec().norm(), w = std::fabs(r.w());
         nw[i] = Eigen::Vector2d(n, w);
         Rel x;

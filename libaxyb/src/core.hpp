@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstring>
 #include <type_traits>
+#include <vector>
 
 #include "internal.hpp"
 
@@ -69,7 +70,9 @@ struct LinearOut {
     double min_abs_a0 = 0.0, abs_y0 = 0.0; // zhuang only
     unsigned warnings = 0;
 };
-axyb_status solve_zhuang(const axyb_pair *pairs, std::size_t m, LinearOut *out, axyb_error *err);
+// qa (may be NULL): quat_from_rotation(R_Ai) per pair, as check_pairs computed them.
+axyb_status solve_zhuang(const axyb_pair *pairs, std::size_t m, const Eigen::Quaterniond *qa,
+                         LinearOut *out, axyb_error *err);
 axyb_status solve_shah(const axyb_pair *pairs, std::size_t m, LinearOut *out, axyb_error *err);
 axyb_status solve_li(const axyb_pair *pairs, std::size_t m, LinearOut *out, axyb_error *err);
 // shah.cpp: the rotations alone (sign-free; zhuang.cpp uses it as a first estimate to settle
@@ -79,8 +82,9 @@ axyb_status shah_rotations(const axyb_pair *pairs, std::size_t m, Mat3 *RX, Mat3
                            double *svmax);
 
 // check.cpp: the uniqueness checks without argument validation (pairs already validated).
+// qa (may be NULL): receives quat_from_rotation(R_Ai) of every pair, so the method can reuse them.
 axyb_status check_pairs(const axyb_pair *pairs, std::size_t m, axyb_diagnostics *diag,
-                        axyb_error *err);
+                        axyb_error *err, std::vector<Eigen::Quaterniond> *qa = nullptr);
 
 // Relative thresholds below which a system's smallest/largest singular value ratio counts as
 // rank deficient (degenerate) or as badly conditioned (a warning). Singular values computed

@@ -15,10 +15,27 @@ namespace
 
 const char *const kMethodNames[] = {"auto", "ml", "zhuang", "shah", "li"};
 
+// The acceptance test of check_rotation (|R^T R - I| entrywise and |det - 1| within tol) on the
+// row-major storage itself, without a copy or a branch per entry; the translation's finiteness
+// rides along (t - t is 0 when finite, NaN otherwise, and NaN fails every comparison).
+inline bool side_ok(const axyb_transform &T, double tol)
+{
+    const double *r = T.R;
+    const Vec3 c0(r[0], r[3], r[6]), c1(r[1], r[4], r[7]), c2(r[2], r[5], r[8]);
+    const double det = c0.dot(c1.cross(c2));
+    const double tt = (T.t[0] - T.t[0]) + (T.t[1] - T.t[1]) + (T.t[2] - T.t[2]);
+    return (std::fabs(c0.squaredNorm() - 1.0) <= tol) & (std::fabs(c1.squaredNorm() - 1.0) <= tol) &
+           (std::fabs(c2.squaredNorm() - 1.0) <= tol) & (std::fabs(c0.dot(c1)) <= tol) &
+           (std::fabs(c0.dot(c2)) <= tol) & (std::fabs(c1.dot(c2)) <= tol) &
+           (std::fabs(det - 1.0) <= tol) & (tt == 0.0);
+}
+
 // One side (A or B) of pair i: finite translation, rotation orthonormal with det +1 within tol.
 axyb_status validate_side(const axyb_transform &T, std::size_t i, char side, double tol,
                           axyb_error *err)
 {
+    if (side_ok(T, tol))
+        return AXYB_OK;
     for (int k = 0; k < 3; ++k)
         if (!std::isfinite(T.t[k]))
             return set_error(err, AXYB_EINPUT, (int)i,
@@ -124,14 +141,14 @@ void solve_positions(const axyb_pair *pairs, std::size_t m, const Mat3 &RX, cons
 
 axyb_status solve_linear(axyb_method method, const axyb_pair *pairs, std::size_t m,
                          const axyb_options *opt, axyb_result *result, axyb_residual *residuals,
-                         axyb_error *err)
+                         axyb_error *err, const Eigen::Quaterniond *qa)
 {
     (void)opt;
     LinearOut out;
     axyb_status s;
     switch (method) {
     case AXYB_METHOD_ZHUANG:
-        s = solve_zhuang(pairs, m, &out, err);
+        s = solve_zhuang(pairs, m, qa, &out, err);
         break;
     case AXYB_METHOD_SHAH:
         s = solve_shah(pairs, m, &out, err);
@@ -307,14 +324,15 @@ axyb_status axyb_solve(const axyb_pair *pairs, size_t m, const axyb_options *opt
                           err ? err->message : "bad input");
             return s;
         }
-        s = check_pairs(pairs, m, &result->diag, err);
+        std::vector<Eigen::Quaterniond> qa; // R_Ai as quaternions, shared by check and zhuang
+        s = check_pairs(pairs, m, &result->diag, err, &qa);
         if (s != AXYB_OK)
             return s;
         switch (opt->method) {
         case AXYB_METHOD_ZHUANG:
         case AXYB_METHOD_SHAH:
         case AXYB_METHOD_LI:
-            s = solve_linear(opt->method, pairs, m, opt, result, residuals, err);
+            s = solve_linear(opt->method, pairs, m, opt, result, residuals, err, qa.data());
             break;
         case AXYB_METHOD_ML:
         case AXYB_METHOD_AUTO:

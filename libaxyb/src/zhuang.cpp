@@ -56,13 +56,6 @@ using Vec6 = Eigen::Matrix<double, 6, 1>;
 
 constexpr double kFrameTol = 1e-2; // |a0| or |y0| below this: try a change of frame
 
-Mat3 omega(const Vec3 &v) // (11)
-{
-    Mat3 W;
-    W << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
-    return W;
-}
-
 struct Data {
     std::vector<Quat> a, b;
     std::vector<int> idx; // the pairs used by this solve
@@ -75,14 +68,38 @@ struct Core {
     Vec3 null_y = Vec3::Zero(); // y direction from G's null vector when singular
 };
 
-// G_i, c_i of (13)-(14) for a' = w o a_i.
+// G_i, c_i of (13)-(14) for a' = w o a_i, written out entry by entry (Omega of (11) inline, one
+// reciprocal of a0 shared by the three divisions).
 inline void g_row(const Quat &ap, const Quat &b, Eigen::Matrix<double, 3, 6> *G, Vec3 *c)
 {
     const double a0 = ap.w(), b0 = b.w();
     const Vec3 a = ap.vec(), bv = b.vec();
-    G->leftCols<3>() = a0 * Mat3::Identity() + omega(a) + a * a.transpose() / a0;
-    G->rightCols<3>() = -b0 * Mat3::Identity() + omega(bv) - a * bv.transpose() / a0;
-    *c = bv - (b0 / a0) * a;
+    const Vec3 ar = a * (1.0 / a0); // a / a0
+    Eigen::Matrix<double, 3, 6> &g = *G;
+    for (int r = 0; r < 3; ++r)
+        for (int k = 0; k < 3; ++k) {
+            g(r, k) = ar[r] * a[k];
+            g(r, 3 + k) = -ar[r] * bv[k];
+        }
+    g(0, 0) += a0, g(1, 1) += a0, g(2, 2) += a0;
+    g(0, 3) -= b0, g(1, 4) -= b0, g(2, 5) -= b0;
+    // + Omega(a) on the left block, + Omega(b) on the right one
+    g(0, 1) -= a.z(), g(0, 2) += a.y(), g(1, 0) += a.z(), g(1, 2) -= a.x(), g(2, 0) -= a.y(),
+        g(2, 1) += a.x();
+    g(0, 4) -= bv.z(), g(0, 5) += bv.y(), g(1, 3) += bv.z(), g(1, 5) -= bv.x(), g(2, 3) -= bv.y(),
+        g(2, 4) += bv.x();
+    *c = bv - (b0 * (1.0 / a0)) * a;
+}
+
+// N += G^T G on the lower triangle only (N is symmetric; the eigensolver reads the lower part,
+// and the caller mirrors it), h += G^T c: 21 + 6 dot products of length 3 instead of 36 + 6.
+inline void accumulate(const Eigen::Matrix<double, 3, 6> &G, const Vec3 &c, Mat6 *N, Vec6 *h)
+{
+    for (int k = 0; k < 6; ++k) {
+        for (int r = k; r < 6; ++r)
+            (*N)(r, k) += G.col(r).dot(G.col(k));
+        (*h)[k] += G.col(k).dot(c);
+    }
 }
 
 // (22)-(24) for the pairs d.idx in the frame w. `refine`: one step of iterative refinement
@@ -97,13 +114,15 @@ Core core(const Data &d, const Quat &w, bool refine, bool early)
     Eigen::Matrix<double, 3, 6> G;
     Vec3 c;
     out.min_a0 = INFINITY;
+    // Most solves run in the original frame: w o a_i = a_i then, no product needed.
+    const bool ident = w.coeffs() == Quat(1, 0, 0, 0).coeffs();
     for (int i : d.idx) {
-        const Quat ap = w * d.a[i];
+        const Quat ap = ident ? d.a[i] : w * d.a[i];
         out.min_a0 = std::min(out.min_a0, std::fabs(ap.w()));
         g_row(ap, d.b[i], &G, &c);
-        N.noalias() += G.transpose() * G;
-        h.noalias() += G.transpose() * c;
+        accumulate(G, c, &N, &h);
     }
+    N.triangularView<Eigen::StrictlyUpper>() = N.transpose();
     const Eigen::SelfAdjointEigenSolver<Mat6> es(N);
     const Vec6 ev = es.eigenvalues();
     out.sv_min = std::sqrt(std::max(0.0, ev[0]));
@@ -131,7 +150,7 @@ Core core(const Data &d, const Quat &w, bool refine, bool early)
     Vec6 hr = Vec6::Zero();
     double s17 = 0.0;
     for (int i : d.idx) {
-        const Quat ap = w * d.a[i];
+        const Quat ap = ident ? d.a[i] : w * d.a[i];
         const Quat &b = d.b[i];
         s17 += ap.w() * (ap.vec().dot(xu) + b.w() * y0u - b.vec().dot(yu));
         if (refine) {
@@ -246,13 +265,14 @@ axyb_status solve_rot(const Data &d, bool refine, Solved *s, axyb_error *err)
 
 } // namespace
 
-axyb_status solve_zhuang(const axyb_pair *pairs, std::size_t m, LinearOut *out, axyb_error *err)
+axyb_status solve_zhuang(const axyb_pair *pairs, std::size_t m, const Quat *qa, LinearOut *out,
+                         axyb_error *err)
 {
     Data d;
     d.a.resize(m);
     d.b.resize(m);
     for (std::size_t i = 0; i < m; ++i) {
-        d.a[i] = quat_from_rotation(Mat3RowCMap(pairs[i].A.R));
+        d.a[i] = qa != nullptr ? qa[i] : quat_from_rotation(Mat3RowCMap(pairs[i].A.R));
         d.b[i] = quat_from_rotation(Mat3RowCMap(pairs[i].B.R));
     }
     // Signs, step 1: against pair 0.
