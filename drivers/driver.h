@@ -26,10 +26,10 @@ const char *driver_link_name(driver_link link); /* "down", "connecting", "up" */
 
 /* Counters a driver keeps; the daemon reports them in its status. */
 typedef struct driver_stats {
-    uint64_t samples;     /* samples emitted */
-    uint64_t bad_crc;     /* frames whose CRC did not match */
-    uint64_t truncated;   /* frames cut short */
-    uint64_t garbage;     /* bytes or frames that were not a reply/frame at all */
+    uint64_t samples;       /* samples emitted */
+    uint64_t bad_crc;       /* frames whose CRC did not match */
+    uint64_t truncated;     /* frames cut short */
+    uint64_t garbage;       /* bytes or frames that were not a reply/frame at all */
     uint64_t device_errors; /* ERRORnn replies, CAN error frames */
     uint64_t reconnects;
     char last_error[160]; /* the latest problem, naming cause and place */
@@ -55,10 +55,10 @@ typedef struct driver_type {
     int (*open)(const driver_option *opts, size_t n_opts, driver_emit_fn emit, void *user,
                 driver **out, char *err, size_t err_len);
     void (*close)(driver *d);
-    int (*fd)(driver *d);                     /* -1 while there is nothing to poll */
+    int (*fd)(driver *d);                           /* -1 while there is nothing to poll */
     void (*on_readable)(driver *d, int64_t now_us); /* now: CLOCK_MONOTONIC microseconds */
     void (*on_timer)(driver *d, int64_t now_us);
-    int64_t (*next_deadline)(driver *d);      /* CLOCK_MONOTONIC us of the next on_timer, or -1 */
+    int64_t (*next_deadline)(driver *d); /* CLOCK_MONOTONIC us of the next on_timer, or -1 */
     driver_link (*link)(driver *d);
     void (*stats)(driver *d, driver_stats *out);
 } driver_type;

@@ -26,7 +26,8 @@ extern "C" const char *axyb_status_name(axyb_status status)
     return "unknown";
 }
 
-namespace axyb {
+namespace axyb
+{
 
 axyb_status set_error(axyb_error *err, axyb_status status, int index, const char *fmt, ...)
 {

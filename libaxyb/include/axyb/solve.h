@@ -22,7 +22,7 @@ typedef enum axyb_method {
     AXYB_METHOD_ML,       /* maximum-likelihood refinement from the best linear estimate */
     AXYB_METHOD_ZHUANG,   /* Zhuang, Roth, Sudhakar 1994: quaternions, eqs. (22)-(24), (32) */
     AXYB_METHOD_SHAH,     /* Shah 2013: Kronecker product */
-    AXYB_METHOD_LI        /* Li, Wang, Wu 2010: dual quaternion / Kronecker, joint rotation+position */
+    AXYB_METHOD_LI /* Li, Wang, Wu 2010: dual quaternion / Kronecker, joint rotation+position */
 } axyb_method;
 
 /* "auto", "ml", "zhuang", "shah", "li". */
@@ -40,47 +40,47 @@ typedef struct axyb_pair {
 
 typedef struct axyb_options {
     axyb_method method;
-    double tol;          /* input validation tolerance (AXYB_ROT_TOL by default) */
-    double sigma_rot;    /* known rotation noise (rad) of A; 0 = estimate from the data */
-    double sigma_pos;    /* known position noise of A; 0 = estimate from the data */
-    int robust;          /* ml/auto: robust loss and gross-outlier rejection (default 1) */
-    int max_iterations;  /* ml/auto: LM iteration cap (default 100) */
-    int covariance;      /* ml/auto: compute the covariance (default 1) */
+    double tol;         /* input validation tolerance (AXYB_ROT_TOL by default) */
+    double sigma_rot;   /* known rotation noise (rad) of A; 0 = estimate from the data */
+    double sigma_pos;   /* known position noise of A; 0 = estimate from the data */
+    int robust;         /* ml/auto: robust loss and gross-outlier rejection (default 1) */
+    int max_iterations; /* ml/auto: LM iteration cap (default 100) */
+    int covariance;     /* ml/auto: compute the covariance (default 1) */
 } axyb_options;
 
 void axyb_options_default(axyb_options *opt);
 
 /* Degeneracy conditions (the paper's uniqueness theorems); bit flags. */
-#define AXYB_DEGEN_TOO_FEW_PAIRS (1u << 0)  /* m < 3 (Thm 3.1) */
-#define AXYB_DEGEN_SAME_AXIS (1u << 1)      /* all relative rotation axes (anti)parallel (Thm 3.2) */
-#define AXYB_DEGEN_NO_ROTATION (1u << 2)    /* relative rotations all ~0: rotations not distinct */
-#define AXYB_DEGEN_HALF_TURN (1u << 3)      /* relative angles only 0 or pi (Thm 3.2) */
-#define AXYB_DEGEN_REPEATED (1u << 4)       /* fewer than 3 distinct rotations (Thm 3.3) */
-#define AXYB_DEGEN_ROT_RANK (1u << 5)       /* rotation system numerically rank deficient */
-#define AXYB_DEGEN_POS_RANK (1u << 6)       /* position system (32) numerically rank deficient */
+#define AXYB_DEGEN_TOO_FEW_PAIRS (1u << 0) /* m < 3 (Thm 3.1) */
+#define AXYB_DEGEN_SAME_AXIS     (1u << 1) /* all relative rotation axes (anti)parallel (Thm 3.2) */
+#define AXYB_DEGEN_NO_ROTATION   (1u << 2) /* relative rotations all ~0: rotations not distinct */
+#define AXYB_DEGEN_HALF_TURN     (1u << 3) /* relative angles only 0 or pi (Thm 3.2) */
+#define AXYB_DEGEN_REPEATED      (1u << 4) /* fewer than 3 distinct rotations (Thm 3.3) */
+#define AXYB_DEGEN_ROT_RANK      (1u << 5) /* rotation system numerically rank deficient */
+#define AXYB_DEGEN_POS_RANK      (1u << 6) /* position system (32) numerically rank deficient */
 
 /* Warnings: the answer stands, but a user should know. */
 #define AXYB_WARN_NEAR_DEGENERATE (1u << 0) /* a condition number is large */
-#define AXYB_WARN_FRAME_CHANGE (1u << 1)    /* zhuang: (21) near-singular; solved in a changed frame */
-#define AXYB_WARN_OUTLIERS (1u << 2)        /* robust mode rejected pairs */
+#define AXYB_WARN_FRAME_CHANGE    (1u << 1) /* zhuang: near (21); solved in a changed frame */
+#define AXYB_WARN_OUTLIERS        (1u << 2) /* robust mode rejected pairs */
 
 typedef struct axyb_diagnostics {
     unsigned degenerate; /* AXYB_DEGEN_* that hold; nonzero iff the solve returned EDEGENERATE */
     unsigned warnings;   /* AXYB_WARN_* */
     int pairs;
-    int distinct_rotations;       /* pairs whose A rotations differ pairwise by > 1e-6 rad */
-    double max_axis_spread;       /* rad, largest angle between two relative rotation axes (0..pi/2) */
-    double min_rel_angle;         /* rad, smallest/largest relative rotation angle beta_i */
+    int distinct_rotations; /* pairs whose A rotations differ pairwise by > 1e-6 rad */
+    double max_axis_spread; /* rad, largest angle between two relative rotation axes (0..pi/2) */
+    double min_rel_angle;   /* rad, smallest/largest relative rotation angle beta_i */
     double max_rel_angle;
-    double rot_sv_min;            /* smallest / largest singular value of the method's rotation system */
+    double rot_sv_min; /* smallest / largest singular value of the method's rotation system */
     double rot_sv_max;
-    double rot_cond;              /* rot_sv_max / rot_sv_min (inf when singular) */
-    double pos_sv_min;            /* the same for the position system F of (32) */
+    double rot_cond;   /* rot_sv_max / rot_sv_min (inf when singular) */
+    double pos_sv_min; /* the same for the position system F of (32) */
     double pos_sv_max;
     double pos_cond;
-    double min_abs_a0;            /* zhuang: smallest |a0| used, and |y0| of the solution (eq. 20-21) */
+    double min_abs_a0; /* zhuang: smallest |a0| used, and |y0| of the solution (eq. 20-21) */
     double abs_y0;
-    char summary[256];            /* one line; names the failing condition when degenerate */
+    char summary[256]; /* one line; names the failing condition when degenerate */
 } axyb_diagnostics;
 
 /* Per-pair residual of the solution: the measured A_i against the predicted Y B_i X^-1, both
@@ -88,8 +88,8 @@ typedef struct axyb_diagnostics {
 #define AXYB_OUTLIER_ROTATION (1u << 0)
 #define AXYB_OUTLIER_POSITION (1u << 1)
 typedef struct axyb_residual {
-    double position; /* |t_pred - t_meas|, length unit */
-    double rotation; /* angle of R_pred^T R_meas, rad */
+    double position;  /* |t_pred - t_meas|, length unit */
+    double rotation;  /* angle of R_pred^T R_meas, rad */
     unsigned outlier; /* 0, or AXYB_OUTLIER_* saying why the pair was rejected */
 } axyb_residual;
 
@@ -105,11 +105,12 @@ typedef struct axyb_result {
     /* Refinement (ml/auto); zero otherwise. */
     int refined;
     int iterations;
-    double sigma_rot;    /* rad, the noise used: given or estimated */
+    double sigma_rot; /* rad, the noise used: given or estimated */
     double sigma_pos;
     /* Covariance of (TOOL, BASE) = (X^-1, Y), 12x12 row-major, parameter order
-     * [tool_in_flange rot(3), tool_in_flange trans(3), base_in_world rot(3), base_in_world trans(3)]
-     * with R = Exp(d_rot) R_hat (perturbation in the parent frame) and t = t_hat + d_trans. */
+     * [tool_in_flange rot(3), tool_in_flange trans(3), base_in_world rot(3), base_in_world
+     * trans(3)] with R = Exp(d_rot) R_hat (perturbation in the parent frame) and t = t_hat +
+     * d_trans. */
     int has_covariance;
     double covariance[144];
     double std_tool_rot[3]; /* rad, about the flange frame's axes */

@@ -24,7 +24,7 @@ typedef struct axyb_transform {
 
 /* Default tolerances for validation: |q| - 1 and max |R^T R - I| entry, |det R - 1|. */
 #define AXYB_QUAT_TOL 1e-6
-#define AXYB_ROT_TOL 1e-6
+#define AXYB_ROT_TOL  1e-6
 
 void axyb_transform_identity(axyb_transform *out);
 /* out = a * b (out may alias a or b). */
