@@ -16,18 +16,18 @@ namespace
 const char *const kMethodNames[] = {"auto", "ml", "zhuang", "shah", "li"};
 
 // The acceptance test of check_rotation (|R^T R - I| entrywise and |det - 1| within tol) on the
-// row-major storage itself, without a copy or a branch per entry; the translation's finiteness
-// rides along (t - t is 0 when finite, NaN otherwise, and NaN fails every comparison).
+// row-major storage itself, without a copy; the translation's finiteness rides along (t - t is 0
+// when finite, NaN otherwise, and NaN fails every comparison).
 inline bool side_ok(const axyb_transform &T, double tol)
 {
     const double *r = T.R;
     const Vec3 c0(r[0], r[3], r[6]), c1(r[1], r[4], r[7]), c2(r[2], r[5], r[8]);
     const double det = c0.dot(c1.cross(c2));
     const double tt = (T.t[0] - T.t[0]) + (T.t[1] - T.t[1]) + (T.t[2] - T.t[2]);
-    return (std::fabs(c0.squaredNorm() - 1.0) <= tol) & (std::fabs(c1.squaredNorm() - 1.0) <= tol) &
-           (std::fabs(c2.squaredNorm() - 1.0) <= tol) & (std::fabs(c0.dot(c1)) <= tol) &
-           (std::fabs(c0.dot(c2)) <= tol) & (std::fabs(c1.dot(c2)) <= tol) &
-           (std::fabs(det - 1.0) <= tol) & (tt == 0.0);
+    return std::fabs(c0.squaredNorm() - 1.0) <= tol && std::fabs(c1.squaredNorm() - 1.0) <= tol &&
+           std::fabs(c2.squaredNorm() - 1.0) <= tol && std::fabs(c0.dot(c1)) <= tol &&
+           std::fabs(c0.dot(c2)) <= tol && std::fabs(c1.dot(c2)) <= tol &&
+           std::fabs(det - 1.0) <= tol && tt == 0.0;
 }
 
 // One side (A or B) of pair i: finite translation, rotation orthonormal with det +1 within tol.
