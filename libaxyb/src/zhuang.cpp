@@ -36,6 +36,16 @@
 // Y = W^T Y' restores the original one. AXYB_WARN_FRAME_CHANGE reports it. A G that is singular
 // in a frame where the check found the data well posed means y0 = 0 there (G [x; y] = c y0 = 0):
 // its null vector gives y for the frame choice. If no candidate helps, a clear error says so.
+//
+// The flange side has the same weakness in (24d): |x0| = (1 - |x|^2)^(1/2) is ill-conditioned
+// when X is near a half-turn (dx0 = -|x| d|x| / x0), so the small noise bias of the
+// least-squares |w| becomes a bias of x0 that more poses never remove (the paper's own TOOL of
+// (41) has x0 ~ 0.02). A change of the flange frame, X' = X V and B'_i = B_i V (A_i X' = Y B'_i
+// still holds, x' = x o v, b'_i = b_i o v), moves it away: when the solved |x0| is below
+// kFlangeTol, the 24-cell line maximising |scalar(x o v)| (>= 0.5 for any x) is taken as v, the
+// same equations are solved again with b'_i (a second O(m) pass, only for such X), and
+// X = X' V^T restores the flange frame.
+// AXYB_WARN_FRAME_CHANGE is set when either change was applied.
 #include <cmath>
 #include <vector>
 
@@ -55,6 +65,9 @@ using Mat6 = Eigen::Matrix<double, 6, 6>;
 using Vec6 = Eigen::Matrix<double, 6, 1>;
 
 constexpr double kFrameTol = 1e-2; // |a0| or |y0| below this: try a change of frame
+// |x0| below this (X beyond ~157 deg): change the flange frame. (24d) amplifies an error of |x|
+// by |x| / x0, ~5 here, ~50 at the x0 = 0.02 of (41).
+constexpr double kFlangeTol = 0.2;
 
 struct Data {
     std::vector<Quat> a, b;
@@ -102,11 +115,11 @@ inline void accumulate(const Eigen::Matrix<double, 3, 6> &G, const Vec3 &c, Mat6
     }
 }
 
-// (22)-(24) for the pairs d.idx in the frame w. `refine`: one step of iterative refinement
-// (the final solve; the first estimate that only settles signs does without). `early`: return
-// right after the first least-squares solve when y0 < kFrameTol, as the caller will change frames
-// and solve again anyway.
-Core core(const Data &d, const Quat &w, bool refine, bool early)
+// (22)-(24) for the pairs d.idx in the world frame w and the flange frame v (b'_i = b_i o v).
+// `refine`: one step of iterative refinement (the final solve; the first estimate that only settles
+// signs does without). `early`: return right after the first least-squares solve when y0 <
+// kFrameTol, as the caller will change frames and solve again anyway.
+Core core(const Data &d, const Quat &w, const Quat &v, bool refine, bool early)
 {
     Core out;
     Mat6 N = Mat6::Zero();
@@ -116,10 +129,12 @@ Core core(const Data &d, const Quat &w, bool refine, bool early)
     out.min_a0 = INFINITY;
     // Most solves run in the original frame: w o a_i = a_i then, no product needed.
     const bool ident = w.coeffs() == Quat(1, 0, 0, 0).coeffs();
+    const bool vident = v.coeffs() == Quat(1, 0, 0, 0).coeffs();
     for (int i : d.idx) {
         const Quat ap = ident ? d.a[i] : w * d.a[i];
+        const Quat bp = vident ? d.b[i] : d.b[i] * v;
         out.min_a0 = std::min(out.min_a0, std::fabs(ap.w()));
-        g_row(ap, d.b[i], &G, &c);
+        g_row(ap, bp, &G, &c);
         accumulate(G, c, &N, &h);
     }
     N.triangularView<Eigen::StrictlyUpper>() = N.transpose();
@@ -151,7 +166,7 @@ Core core(const Data &d, const Quat &w, bool refine, bool early)
     double s17 = 0.0;
     for (int i : d.idx) {
         const Quat ap = ident ? d.a[i] : w * d.a[i];
-        const Quat &b = d.b[i];
+        const Quat b = vident ? d.b[i] : d.b[i] * v;
         s17 += ap.w() * (ap.vec().dot(xu) + b.w() * y0u - b.vec().dot(yu));
         if (refine) {
             g_row(ap, b, &G, &c);
@@ -225,7 +240,8 @@ axyb_status solve_rot(const Data &d, bool refine, Solved *s, axyb_error *err)
         return set_error(err, AXYB_EDEGENERATE, -1,
                          "zhuang: no change of frame moves every A rotation away from 180 deg "
                          "(a0 = 0, eq. 21); use method shah or li");
-    Core c = core(d, w, refine, true);
+    const Quat one(1, 0, 0, 0);
+    Core c = core(d, w, one, refine, true);
     if (c.singular || std::fabs(c.y0) < kFrameTol) {
         bool changed = false;
         // Estimate y in the original frame: from the solution, or from G's null vector when
@@ -243,7 +259,7 @@ axyb_status solve_rot(const Data &d, bool refine, Solved *s, axyb_error *err)
         // Solve again in full: in the new frame, or in the same one when no candidate is
         // better (the early return above skipped the refinement and (17)).
         if (!c.singular || changed)
-            c = core(d, w, refine, false);
+            c = core(d, w, one, refine, false);
     }
     if (c.singular)
         return set_error(err, AXYB_EDEGENERATE, -1,
@@ -253,13 +269,32 @@ axyb_status solve_rot(const Data &d, bool refine, Solved *s, axyb_error *err)
     if (!(c.y0 > 1e-12))
         return set_error(err, AXYB_EDEGENERATE, -1,
                          "zhuang: Y is a half-turn (y0 = 0, eq. 21) in every frame tried");
-    s->x = c.x;
+    // Flange frame: v maximising |scalar(x o v)| = |x . v*| over the 24-cell lines.
+    Quat v = one;
+    if (!c.singular && std::fabs(c.x.w()) < kFlangeTol) {
+        double best = std::fabs(c.x.w());
+        for (const Quat &cand : candidates()) {
+            const double s0 = std::fabs((c.x * cand).w());
+            if (s0 > best) {
+                best = s0;
+                v = cand;
+            }
+        }
+        if (v.coeffs() != one.coeffs()) {
+            const Core cv = core(d, w, v, refine, false);
+            if (!cv.singular)
+                c = cv;
+            else
+                v = one;
+        }
+    }
+    s->x = c.x * v.conjugate(); // X = X' V^T
     s->y = w.conjugate() * c.y; // Y = W^T Y'
     s->sv_min = c.sv_min;
     s->sv_max = c.sv_max;
     s->min_a0 = c.min_a0;
     s->abs_y0 = std::fabs(c.y0);
-    s->frame_changed = w.coeffs() != Quat(1, 0, 0, 0).coeffs();
+    s->frame_changed = w.coeffs() != one.coeffs() || v.coeffs() != one.coeffs();
     return AXYB_OK;
 }
 

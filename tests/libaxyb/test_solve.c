@@ -137,6 +137,57 @@ static void test_exact_y_near_pi(void **state)
     }
 }
 
+/* X near a half-turn (x0 ~ 0.02, like TOOL of eq. (41)) with noisy A rotations: (24d) alone
+ * turns the noise bias of |x| into a bias of x0 that does not fall with m, so zhuang must change
+ * the flange frame and then stay within a small factor of shah's error; without noise it stays
+ * exact and reports the change. */
+static void test_x_near_pi_noisy(void **state)
+{
+    (void)state;
+    rng g = {0x5eed0009u};
+    const size_t m = 30;
+    const int trials = 20;
+    double err_z = 0.0, err_s = 0.0;
+    int warned = 0;
+    for (int trial = 0; trial < trials; ++trial) {
+        axyb_transform X, Y;
+        random_xy(&g, &X, &Y);
+        rng_rotation_angle(&g, M_PI - 0.04, X.R);
+        axyb_pair *p = calloc(m, sizeof *p);
+        assert_non_null(p);
+        for (size_t i = 0; i < m; ++i) {
+            axyb_transform B;
+            rng_transform(&g, 1000.0, &B);
+            make_pair(&X, &Y, &B, &p[i]);
+        }
+        if (trial == 0) {
+            axyb_result r = solve_exact(p, m, AXYB_METHOD_ZHUANG, &X, &Y, 1000.0);
+            warned = r.diag.warnings & AXYB_WARN_FRAME_CHANGE;
+        }
+        for (size_t i = 0; i < m; ++i) { /* 1 mrad rotation noise on every A */
+            axyb_transform N = {{0}, {0, 0, 0}};
+            rng_rotation_angle(&g, 1e-3, N.R);
+            axyb_transform_compose(&N, &p[i].A, &p[i].A);
+        }
+        for (int k = 0; k < 2; ++k) {
+            axyb_options opt;
+            axyb_options_default(&opt);
+            opt.method = k == 0 ? AXYB_METHOD_ZHUANG : AXYB_METHOD_SHAH;
+            axyb_result res;
+            axyb_error err;
+            if (axyb_solve(p, m, &opt, &res, NULL, &err) != AXYB_OK)
+                fail_msg("%s: %s", axyb_method_name(opt.method), err.message);
+            const double e = axyb_rotation_angle_between(res.X.R, X.R) +
+                             axyb_rotation_angle_between(res.Y.R, Y.R);
+            *(k == 0 ? &err_z : &err_s) += e / trials;
+        }
+        free(p);
+    }
+    if (!(err_z <= 4.0 * err_s))
+        fail_msg("zhuang rotation error %.2e rad vs shah %.2e rad at m = %zu", err_z, err_s, m);
+    assert_true(warned); /* the flange frame was changed */
+}
+
 /* Quaternion signs a naive choice breaks: (a) every relative rotation to pair 0 is 150..179 deg,
  * so sign(a_0.a_i) = sign(b_0.b_i) cannot be read reliably from pair 0 for any pair; (b) A
  * rotations whose canonical (w >= 0) quaternion flips sign under tiny changes (w ~ 0) mixed
@@ -389,6 +440,7 @@ int main(void)
         cmocka_unit_test(test_exact_y_near_pi), cmocka_unit_test(test_exact_sign_traps),
         cmocka_unit_test(test_puma_table1),     cmocka_unit_test(test_invalid_input),
         cmocka_unit_test(test_residuals),       cmocka_unit_test(test_options_and_names),
+        cmocka_unit_test(test_x_near_pi_noisy),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
