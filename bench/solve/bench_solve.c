@@ -9,7 +9,10 @@
  * thread's CPU time (CLOCK_THREAD_CPUTIME_ID), so other load on a shared machine does not count;
  * the load average is printed because hyper-threads and caches still feel it.
  *
- * Usage: bench_solve [--quick]   (--quick: fewer repeats) */
+ * Usage: bench_solve [--quick] [--m M] [--method NAME]
+ *   --quick: fewer repeats; --m: only that size (any m in 3..10000); --method: only that method
+ *   (the check column is always printed). The two filters make a profile of one case easy:
+ *   perf record build/bench/solve/bench_solve --m 1000 --method shah */
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -93,16 +96,37 @@ static void make_pairs(const axyb_transform *X, const axyb_transform *Y, axyb_pa
 int main(int argc, char **argv)
 {
     int quick = 0;
+    size_t only_m = 0;
+    const char *only_method = NULL;
     for (int i = 1; i < argc; ++i) {
         if (strcmp(argv[i], "--quick") == 0) {
             quick = 1;
+        } else if (strcmp(argv[i], "--m") == 0 && i + 1 < argc) {
+            char *end;
+            const unsigned long v = strtoul(argv[++i], &end, 10);
+            if (*end != '\0' || v < 3 || v > 10000) {
+                fprintf(stderr, "bench_solve: --m wants an integer in 3..10000, not '%s'\n",
+                        argv[i]);
+                return 2;
+            }
+            only_m = (size_t)v;
+        } else if (strcmp(argv[i], "--method") == 0 && i + 1 < argc) {
+            only_method = argv[++i];
         } else {
-            printf("usage: bench_solve [--quick]\n"
-                   "Median time of axyb_solve per method (us) for m = 10 .. 10000 pairs.\n");
+            printf("usage: bench_solve [--quick] [--m M] [--method NAME]\n"
+                   "Median time of axyb_solve per method (us) for m = 10 .. 10000 pairs.\n"
+                   "  --quick        fewer repeats\n"
+                   "  --m M          only m = M (3..10000)\n"
+                   "  --method NAME  only that method (zhuang, shah, li, ml, auto)\n");
             return strcmp(argv[i], "--help") == 0 ? 0 : 2;
         }
     }
-    const size_t ms[] = {10, 100, 1000, 10000};
+    size_t ms[] = {10, 100, 1000, 10000};
+    int nsizes = 4;
+    if (only_m != 0) {
+        ms[0] = only_m;
+        nsizes = 1;
+    }
     axyb_transform X, Y;
     make_cell(&X, &Y);
     axyb_pair *pairs = calloc(10000, sizeof *pairs);
@@ -126,6 +150,24 @@ int main(int argc, char **argv)
         else
             printf("# %s not timed: %s\n", axyb_method_name(extra[k]), e.message);
     }
+    if (only_method != NULL) {
+        axyb_method want;
+        axyb_error e;
+        if (axyb_method_from_name(only_method, &want, &e) != AXYB_OK) {
+            fprintf(stderr, "bench_solve: %s\n", e.message);
+            return 2;
+        }
+        int found = 0;
+        for (int k = 0; k < nm; ++k)
+            if (methods[k] == want)
+                found = 1;
+        if (!found) {
+            fprintf(stderr, "bench_solve: method %s is not timed in this build\n", only_method);
+            return 2;
+        }
+        methods[0] = want;
+        nm = 1;
+    }
     printf("# axyb_solve median time in microseconds (one thread); check = axyb_check alone\n");
     printf("# data: Table I PUMA, eq. (41) BASE/TOOL, Table II noise level 1\n");
     FILE *la = fopen("/proc/loadavg", "r");
@@ -139,7 +181,7 @@ int main(int argc, char **argv)
     for (int k = 0; k < nm; ++k)
         printf(" %10s", axyb_method_name(methods[k]));
     printf("\n");
-    for (int s = 0; s < 4; ++s) {
+    for (int s = 0; s < nsizes; ++s) {
         const size_t m = ms[s];
         int reps = m <= 10 ? 2001 : m <= 100 ? 1001 : m <= 1000 ? 301 : 31;
         if (quick)

@@ -56,6 +56,7 @@ double quat_angle(const Eigen::Vector4d &p, const Eigen::Vector4d &q)
 
 struct Rel {
     Vec3 axis;   // unit (meaningful when moving)
+    double norm; // |vector part| of the relative quaternion
     bool moving; // beta > kAngleEps
     bool half;   // beta within kAngleEps of pi
 };
@@ -90,57 +91,90 @@ bool half_turn_ambiguity(const std::vector<Rel> &rel, const Vec3 &u)
 
 int count_distinct(const std::vector<Eigen::Quaterniond> &qa)
 {
-    // Canonical sign: largest-magnitude component positive, so nearby rotations get nearby
-    // 4-vectors. Sort by a fixed generic projection; two rotations within kAngleEps have
-    // quaternions within kAngleEps/2, hence projections within kAngleEps/2.
+    // Sort key: |q . d| for a fixed generic unit d, the same for q and -q (one rotation), and
+    // within kAngleEps / 2 for two rotations within kAngleEps (their quaternions, signs aligned,
+    // are within kAngleEps / 2). Keys lie in [0, 1]: a bucket (counting) sort on them, then an
+    // insertion sort of the nearly sorted result, is O(m) expected. Greedy clustering in key
+    // order then only compares rotations whose keys are within kAngleEps.
     const Eigen::Vector4d dir = Eigen::Vector4d(0.5377, 0.1832, -0.2258, 0.7862).normalized();
     const std::size_t m = qa.size();
-    std::vector<std::pair<double, std::size_t>> key(m);
-    std::vector<Eigen::Vector4d> c(m);
+    std::vector<std::pair<double, std::size_t>> key(m), sorted(m);
+    std::vector<std::size_t> count(m + 1, 0);
+    auto bucket = [m](double k) { return std::min(m - 1, (std::size_t)(k * (double)m)); };
     for (std::size_t i = 0; i < m; ++i) {
-        const Eigen::Vector4d q(qa[i].w(), qa[i].x(), qa[i].y(), qa[i].z());
-        Eigen::Index k;
-        q.cwiseAbs().maxCoeff(&k);
-        c[i] = q[k] < 0.0 ? Eigen::Vector4d(-q) : q;
-        key[i] = {c[i].dot(dir), i};
+        key[i] = {std::fabs(qa[i].coeffs().dot(dir)), i};
+        ++count[bucket(key[i].first) + 1];
     }
-    // Bucket (counting) sort on the key, then insertion sort of the nearly sorted result:
-    // O(m) expected instead of O(m log m).
-    {
-        std::vector<std::size_t> count(m + 1, 0);
-        auto bucket = [m](double k) {
-            const double u = 0.5 * (k + 1.0) * (double)m;
-            return u <= 0.0 ? std::size_t{0} : std::min(m - 1, (std::size_t)u);
-        };
-        for (const auto &k : key)
-            ++count[bucket(k.first) + 1];
-        for (std::size_t b = 0; b < m; ++b)
-            count[b + 1] += count[b];
-        std::vector<std::pair<double, std::size_t>> sorted(m);
-        for (const auto &k : key)
-            sorted[count[bucket(k.first)]++] = k;
-        for (std::size_t i = 1; i < m; ++i)
-            for (std::size_t j = i; j > 0 && sorted[j] < sorted[j - 1]; --j)
-                std::swap(sorted[j], sorted[j - 1]);
-        key.swap(sorted);
-    }
-    std::vector<std::size_t> reps; // in increasing key order
+    for (std::size_t b = 0; b < m; ++b)
+        count[b + 1] += count[b];
+    for (const auto &k : key)
+        sorted[count[bucket(k.first)]++] = k;
+    for (std::size_t i = 1; i < m; ++i)
+        for (std::size_t j = i; j > 0 && sorted[j] < sorted[j - 1]; --j)
+            std::swap(sorted[j], sorted[j - 1]);
+    std::vector<std::size_t> reps; // indices into sorted, in increasing key order
     for (std::size_t s = 0; s < m; ++s) {
-        const std::size_t i = key[s].second;
+        const Eigen::Vector4d c = qa[sorted[s].second].coeffs();
         bool same = false;
         for (std::size_t r = reps.size(); r-- > 0;) {
-            const std::size_t j = reps[r];
-            if (c[j].dot(dir) < key[s].first - kAngleEps)
+            if (sorted[reps[r]].first < sorted[s].first - kAngleEps)
                 break;
-            if (quat_angle(c[i], c[j]) <= kAngleEps) {
+            if (quat_angle(c, qa[sorted[reps[r]].second].coeffs()) <= kAngleEps) {
                 same = true;
                 break;
             }
         }
         if (!same)
-            reps.push_back(i);
+            reps.push_back(s);
     }
     return (int)reps.size();
+}
+
+// max over the tests of check_rotation (|R^T R - I| entrywise, |det R - 1|) on the row-major
+// storage, without branches; *f receives a sum that is finite exactly when every entry is.
+inline double rotation_deviation(const double *r, double *f)
+{
+    const double n0 = r[0] * r[0] + r[3] * r[3] + r[6] * r[6] - 1.0;
+    const double n1 = r[1] * r[1] + r[4] * r[4] + r[7] * r[7] - 1.0;
+    const double n2 = r[2] * r[2] + r[5] * r[5] + r[8] * r[8] - 1.0;
+    const double d01 = r[0] * r[1] + r[3] * r[4] + r[6] * r[7];
+    const double d02 = r[0] * r[2] + r[3] * r[5] + r[6] * r[8];
+    const double d12 = r[1] * r[2] + r[4] * r[5] + r[7] * r[8];
+    const double det = r[0] * (r[4] * r[8] - r[5] * r[7]) - r[1] * (r[3] * r[8] - r[5] * r[6]) +
+                       r[2] * (r[3] * r[7] - r[4] * r[6]) - 1.0;
+    *f = n0 + n1 + n2 + d01 + d02 + d12 + det;
+    const double a = std::max(std::max(std::fabs(n0), std::fabs(n1)), std::fabs(n2));
+    const double b = std::max(std::max(std::fabs(d01), std::fabs(d02)), std::fabs(d12));
+    return std::max(std::max(a, b), std::fabs(det));
+}
+
+// The error of a pair that failed the fast test of prepare_pairs, naming the first cause.
+axyb_status pair_error(const axyb_pair &p, std::size_t i, double tol, axyb_error *err)
+{
+    const axyb_transform *side[2] = {&p.A, &p.B};
+    for (int s = 0; s < 2; ++s) {
+        const char c = "AB"[s];
+        for (int k = 0; k < 3; ++k)
+            if (!std::isfinite(side[s]->t[k]))
+                return set_error(err, AXYB_EINPUT, (int)i,
+                                 "pair %zu: %c translation %c is not finite (%g)", i, c, "xyz"[k],
+                                 side[s] -> t[k]);
+        char what[200];
+        if (check_rotation(Mat3RowCMap(side[s]->R), tol, what, sizeof what) != AXYB_OK)
+            return set_error(err, AXYB_EINPUT, (int)i, "pair %zu: %c %s", i, c, what);
+    }
+    if (!(p.sigma_rot >= 0.0 && std::isfinite(p.sigma_rot)) ||
+        !(p.sigma_pos >= 0.0 && std::isfinite(p.sigma_pos)))
+        return set_error(err, AXYB_EINPUT, (int)i,
+                         "pair %zu: sigma_rot %g / sigma_pos %g must be finite and >= 0", i,
+                         p.sigma_rot, p.sigma_pos);
+    // At the tolerance boundary the fast test and check_rotation's exact products can round
+    // differently; the fast test's verdict stands, with its measured value.
+    double f;
+    const double ea = rotation_deviation(p.A.R, &f), eb = rotation_deviation(p.B.R, &f);
+    return set_error(err, AXYB_EINPUT, (int)i,
+                     "pair %zu: %c rotation is not orthonormal with det +1 (deviation %.3e > %.0e)",
+                     i, ea > tol ? 'A' : 'B', std::max(ea, eb), tol);
 }
 
 } // namespace
@@ -148,58 +182,74 @@ int count_distinct(const std::vector<Eigen::Quaterniond> &qa)
 namespace axyb
 {
 
-axyb_status check_pairs(const axyb_pair *pairs, std::size_t m, axyb_diagnostics *diag,
-                        axyb_error *err, std::vector<Eigen::Quaterniond> *qa)
+axyb_status prepare_pairs(const axyb_pair *pairs, std::size_t m, double tol, Prepared *prep,
+                          axyb_error *err)
 {
+    prep->qa.resize(m);
+    Mat3 S = Mat3::Zero();
+    for (std::size_t i = 0; i < m; ++i) {
+        const axyb_pair &p = pairs[i];
+        double fa, fb;
+        const double e = std::max(rotation_deviation(p.A.R, &fa), rotation_deviation(p.B.R, &fb));
+        // Every non-finite input makes f non-finite (f - f is NaN then); NaN fails e <= tol too.
+        const double f = fa + fb + (p.sigma_rot - p.sigma_rot) + (p.sigma_pos - p.sigma_pos) +
+                         (p.A.t[0] - p.A.t[0]) + (p.A.t[1] - p.A.t[1]) + (p.A.t[2] - p.A.t[2]) +
+                         (p.B.t[0] - p.B.t[0]) + (p.B.t[1] - p.B.t[1]) + (p.B.t[2] - p.B.t[2]);
+        if (!(e <= tol) || !(f - f == 0.0) || p.sigma_rot < 0.0 || p.sigma_pos < 0.0)
+            return pair_error(p, i, tol, err);
+        S += Mat3RowCMap(p.A.R);
+        prep->qa[i] = quat_from_rows(p.A.R);
+    }
+    prep->S = S;
+    return AXYB_OK;
+}
+
+axyb_status check_pairs(const axyb_pair *pairs, std::size_t m, const Prepared &prep,
+                        axyb_diagnostics *diag, axyb_error *err)
+{
+    (void)pairs;
     axyb_diagnostics &d = *diag;
     d.pairs = (int)m;
     d.degenerate = 0;
-    std::vector<Eigen::Quaterniond> own;
-    std::vector<Eigen::Quaterniond> &q = qa != nullptr ? *qa : own;
-    q.resize(m);
-    Mat3 S = Mat3::Zero();
-    for (std::size_t i = 0; i < m; ++i) {
-        const Mat3RowCMap RA(pairs[i].A.R);
-        S += RA;
-        q[i] = quat_from_rotation(RA);
-    }
+    const std::vector<Eigen::Quaterniond> &q = prep.qa;
+    const Mat3 &S = prep.S;
     d.distinct_rotations = count_distinct(q);
 
     // Relative rotations to pair 0, (27a). beta = 2 atan2(|v|, |w|) is monotone in
     // |v| / (|v| + |w|), so only the extremes need an atan2; "moving" and "half" compare |v| and
     // |w| against tan(kAngleEps / 2).
-    std::vector<Rel> rel;
-    rel.reserve(m);
+    std::vector<Rel> rel(m > 0 ? m - 1 : 0);
     const double te = std::tan(0.5 * kAngleEps);
-    const Eigen::Quaterniond a0 = m ? q[0] : Eigen::Quaterniond(1, 0, 0, 0);
+    const Eigen::Quaterniond a0c = m ? q[0].conjugate() : Eigen::Quaterniond(1, 0, 0, 0);
     int moving = 0;
     bool any_half = false;
-    double kmin = INFINITY, kmax = -INFINITY;
-    std::size_t imin = 0, imax = 0;
-    std::vector<Eigen::Vector2d> nw(m);
+    // Extremes of beta through n / (n + w), compared by cross-multiplication (no division).
+    double nmin = 0.0, wmin = 1.0, nmax = 0.0, wmax = 1.0; // beta = 0 as the start of both
+    bool first_rel = true;
     for (std::size_t i = 1; i < m; ++i) {
-        const Eigen::Quaterniond r = a0.conjugate() * q[i];
+        const Eigen::Quaterniond r = a0c * q[i];
         const double n = r.vec().norm(), w = std::fabs(r.w());
-        nw[i] = Eigen::Vector2d(n, w);
-        Rel x;
-        x.axis = n > 0.0 ? Vec3(r.vec() / n) : Vec3::UnitX();
+        Rel &x = rel[i - 1];
+        x.axis = r.vec();
+        x.norm = n;
         x.moving = n > te * w;
         x.half = w <= te * n;
-        const double k = n / (n + w);
-        if (k < kmin) {
-            kmin = k;
-            imin = i;
-        }
-        if (k > kmax) {
-            kmax = k;
-            imax = i;
-        }
+        if (first_rel || n * (nmin + wmin) < nmin * (n + w))
+            nmin = n, wmin = w;
+        if (first_rel || n * (nmax + wmax) > nmax * (n + w))
+            nmax = n, wmax = w;
+        first_rel = false;
         moving += x.moving;
         any_half = any_half || x.half;
-        rel.push_back(x);
     }
-    d.min_rel_angle = m > 1 ? 2.0 * std::atan2(nw[imin][0], nw[imin][1]) : 0.0;
-    d.max_rel_angle = m > 1 ? 2.0 * std::atan2(nw[imax][0], nw[imax][1]) : 0.0;
+    // Unit axes (only the moving ones are ever used; a division each, as one pass).
+    for (Rel &x : rel)
+        if (x.norm > 0.0)
+            x.axis *= 1.0 / x.norm;
+        else
+            x.axis = Vec3::UnitX();
+    d.min_rel_angle = m > 1 ? 2.0 * std::atan2(nmin, wmin) : 0.0;
+    d.max_rel_angle = m > 1 ? 2.0 * std::atan2(nmax, wmax) : 0.0;
 
     // Axis spread, two sweeps on sin^2 of the line angle; atan2 only for the result.
     d.max_axis_spread = 0.0;

@@ -2,6 +2,7 @@
 // zhuang.cpp, shah.cpp, li.cpp). Not installed, not C.
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 #include <cstdio>
 #include <cstring>
@@ -43,9 +44,40 @@ inline void pose_to(const Pose &p, axyb_transform *c)
         c->t[i] = p.t[i];
 }
 
+// Shepperd (1978) on a rotation given by an accessor R(i, j); the representative with w >= 0,
+// normalised. The symmetric 4x4 matrix P = 4 q q^T (scalar first) is known from R: its diagonal
+// from the trace and diagonal, the rest from sums and differences of off-diagonal entries. Every
+// row of P is 4 q_k q, so q is row k normalised; Shepperd takes the row with the largest diagonal
+// entry, so no component is recovered from a small difference, and the normalisation does his
+// division. Inline because the per-pair loops call it 1000s of times: reading the entries in
+// place, without a Mat3 temporary, is 2.5x faster (measured: ~8 ns against ~20 ns a call).
+template <class At> inline Eigen::Quaterniond shepperd(At R)
+{
+    const double t = R(0, 0) + R(1, 1) + R(2, 2);
+    const double u1 = R(2, 1) - R(1, 2), u2 = R(0, 2) - R(2, 0), u3 = R(1, 0) - R(0, 1);
+    const double v1 = R(0, 1) + R(1, 0), v2 = R(0, 2) + R(2, 0), v3 = R(1, 2) + R(2, 1);
+    const double p0 = 1.0 + t, p1 = 1.0 + 2.0 * R(0, 0) - t, p2 = 1.0 + 2.0 * R(1, 1) - t,
+                 p3 = 1.0 + 2.0 * R(2, 2) - t;
+    double w = p0, x = u1, y = u2, z = u3, best = p0;
+    if (p1 > best)
+        w = u1, x = p1, y = v1, z = v2, best = p1;
+    if (p2 > best)
+        w = u2, x = v1, y = p2, z = v3, best = p2;
+    if (p3 > best)
+        w = u3, x = v2, y = v3, z = p3;
+    // w >= 0: the chosen row is 4 q_k q with q_k > 0, so its first entry has the sign of w.
+    const double s = (w < 0.0 ? -1.0 : 1.0) / std::sqrt(w * w + x * x + y * y + z * z);
+    return Eigen::Quaterniond(s * w, s * x, s * y, s * z);
+}
+
+// The same on the row-major double[9] of the C structs.
+inline Eigen::Quaterniond quat_from_rows(const double *r)
+{
+    return shepperd([r](int i, int j) { return r[3 * i + j]; });
+}
+
 // transform.cpp
-// Shepperd's method; the representative with w >= 0, normalised.
-Eigen::Quaterniond quat_from_rotation(const Mat3 &R);
+Eigen::Quaterniond quat_from_rotation(const Mat3 &R); // shepperd(R)
 // Rotation of a (not necessarily unit, nonzero) quaternion.
 Mat3 rotation_from_quat(const Eigen::Quaterniond &q);
 Vec3 rotation_log(const Mat3 &R);
@@ -78,13 +110,24 @@ axyb_status solve_li(const axyb_pair *pairs, std::size_t m, LinearOut *out, axyb
 // shah.cpp: the rotations alone (sign-free; zhuang.cpp uses it as a first estimate to settle
 // quaternion signs). sv2: second smallest singular value of the Kronecker system (its smallest is
 // ~0 for consistent data), svmax: largest. AXYB_OK or AXYB_EDEGENERATE.
+// M = sum_i R_Bi^T (x) R_Ai^T (9 x 9), the cross block of Shah's K^T K; also used by li.cpp.
+Eigen::Matrix<double, 9, 9> kronecker_sum(const axyb_pair *pairs, std::size_t m);
 axyb_status shah_rotations(const axyb_pair *pairs, std::size_t m, Mat3 *RX, Mat3 *RY, double *sv2,
                            double *svmax);
 
-// check.cpp: the uniqueness checks without argument validation (pairs already validated).
-// qa (may be NULL): receives quat_from_rotation(R_Ai) of every pair, so the method can reuse them.
-axyb_status check_pairs(const axyb_pair *pairs, std::size_t m, axyb_diagnostics *diag,
-                        axyb_error *err, std::vector<Eigen::Quaterniond> *qa = nullptr);
+// check.cpp. The per-pair quantities that validation, the check and zhuang share, computed in
+// one pass over the pairs (at m = 1000 every pass over the pairs costs several microseconds).
+struct Prepared {
+    std::vector<Eigen::Quaterniond> qa; // quat_from_rotation(R_Ai), w >= 0
+    Mat3 S = Mat3::Zero();              // sum_i R_Ai
+};
+// Validates every pair (finite translations, rotations orthonormal with det +1 within tol,
+// sigmas finite and >= 0: AXYB_EINPUT naming the pair, side and test) and fills prep.
+axyb_status prepare_pairs(const axyb_pair *pairs, std::size_t m, double tol, Prepared *prep,
+                          axyb_error *err);
+// The uniqueness checks on prepared pairs.
+axyb_status check_pairs(const axyb_pair *pairs, std::size_t m, const Prepared &prep,
+                        axyb_diagnostics *diag, axyb_error *err);
 
 // Relative thresholds below which a system's smallest/largest singular value ratio counts as
 // rank deficient (degenerate) or as badly conditioned (a warning). Singular values computed

@@ -21,7 +21,7 @@
 // this changes nothing (the system is consistent).
 #include <cmath>
 
-#include <Eigen/Eigenvalues>
+#include <Eigen/Cholesky>
 
 #include "core.hpp"
 
@@ -42,27 +42,36 @@ axyb_status solve_li(const axyb_pair *pairs, std::size_t m, LinearOut *out, axyb
         scale = 1.0;
     const double inv = 1.0 / scale;
 
-    Mat9 M = Mat9::Zero();
-    Mat3 S = Mat3::Zero(), TBB = Mat3::Zero(), TBA = Mat3::Zero();
-    Eigen::Matrix<double, 9, 3> TBRA = Eigen::Matrix<double, 9, 3>::Zero();
-    Vec3 sumB = Vec3::Zero(), sumA = Vec3::Zero(), sumRAtA = Vec3::Zero();
+    const Mat9 M = kronecker_sum(pairs, m);
+    // The other sums, in plain arrays (Eigen's 3-vector outer products are not inlined here and
+    // cost more than the arithmetic): S = sum R_A, TBB = sum t_B t_B^T, TBA = sum t_B t_A^T,
+    // TBRA block r = sum t_B[r] R_A, and the sums of t_B, t_A, R_A^T t_A; lengths scaled by inv.
+    double s9[9] = {0}, tbb[9] = {0}, tba[9] = {0}, tbra[27] = {0};
+    double sb[3] = {0, 0, 0}, sa[3] = {0, 0, 0}, srta[3] = {0, 0, 0};
     for (std::size_t i = 0; i < m; ++i) {
-        const Mat3RowCMap RA(pairs[i].A.R), RB(pairs[i].B.R);
-        const Mat3 RAt = RA.transpose();
-        const Vec3 tA = inv * Vec3(pairs[i].A.t[0], pairs[i].A.t[1], pairs[i].A.t[2]);
-        const Vec3 tB = inv * Vec3(pairs[i].B.t[0], pairs[i].B.t[1], pairs[i].B.t[2]);
-        for (int r = 0; r < 3; ++r)
-            for (int c = 0; c < 3; ++c)
-                M.block<3, 3>(3 * r, 3 * c) += RB(c, r) * RAt;
-        S += RA;
-        TBB += tB * tB.transpose();
-        TBA += tB * tA.transpose();
-        for (int r = 0; r < 3; ++r)
-            TBRA.block<3, 3>(3 * r, 0) += tB[r] * RA;
-        sumB += tB;
-        sumA += tA;
-        sumRAtA += RAt * tA;
+        const double *a = pairs[i].A.R;
+        const double ta[3] = {inv * pairs[i].A.t[0], inv * pairs[i].A.t[1], inv * pairs[i].A.t[2]};
+        const double tb[3] = {inv * pairs[i].B.t[0], inv * pairs[i].B.t[1], inv * pairs[i].B.t[2]};
+        for (int k = 0; k < 9; ++k)
+            s9[k] += a[k];
+        for (int r = 0; r < 3; ++r) {
+            sb[r] += tb[r];
+            sa[r] += ta[r];
+            srta[r] += a[r] * ta[0] + a[3 + r] * ta[1] + a[6 + r] * ta[2];
+            for (int c = 0; c < 3; ++c) {
+                tbb[3 * r + c] += tb[r] * tb[c];
+                tba[3 * r + c] += tb[r] * ta[c];
+            }
+            for (int k = 0; k < 9; ++k)
+                tbra[9 * r + k] += tb[r] * a[k];
+        }
     }
+    const Mat3 S = Mat3RowCMap(s9), TBB = Mat3RowCMap(tbb), TBA = Mat3RowCMap(tba);
+    Eigen::Matrix<double, 9, 3> TBRA;
+    for (int r = 0; r < 3; ++r)
+        TBRA.block<3, 3>(3 * r, 0) = Mat3RowCMap(tbra + 9 * r);
+    const Vec3 sumB(sb[0], sb[1], sb[2]), sumA(sa[0], sa[1], sa[2]),
+        sumRAtA(srta[0], srta[1], srta[2]);
     const double md = (double)m;
     Mat24 N = Mat24::Zero();
     N.block<9, 9>(0, 0) = md * Mat9::Identity();
@@ -87,17 +96,33 @@ axyb_status solve_li(const axyb_pair *pairs, std::size_t m, LinearOut *out, axyb
     h.segment<3>(18) = -sumRAtA;
     h.segment<3>(21) = sumA;
 
-    const Eigen::SelfAdjointEigenSolver<Mat24> es(N);
-    const Vec24 ev = es.eigenvalues();
-    out->rot_sv_min = std::sqrt(std::max(0.0, ev[0]));
-    out->rot_sv_max = std::sqrt(std::max(0.0, ev[23]));
-    if (!(ev[0] > kRankRatio * kRankRatio * ev[23]))
+    // The solve is a Cholesky factorisation of the 24x24 normal matrix (~2 us; a full
+    // eigendecomposition costs ~25 us, more than the O(m) accumulation at m = 1000). Its extreme
+    // eigenvalues, for the diagnostics and the rank test, are Rayleigh quotients after a few
+    // steps of power iteration (largest) and inverse iteration through the factor (smallest):
+    // a Rayleigh quotient's error is the square of the vector's, and it always lies between
+    // the extreme eigenvalues, so it is a sharp enough estimate for a threshold at 1e-12.
+    const Eigen::LLT<Mat24> llt(N);
+    double ev_min = 0.0, ev_max = 0.0;
+    if (llt.info() == Eigen::Success) {
+        Vec24 u = Vec24::Ones(), v = Vec24::Ones();
+        for (int k = 0; k < 24; ++k)
+            v[k] += 0.01 * k; // not orthogonal to an extreme eigenvector of this structure
+        for (int it = 0; it < 12; ++it) {
+            u = (N * u).normalized();
+            v = llt.solve(v).normalized();
+        }
+        ev_max = u.dot(N * u);
+        ev_min = v.dot(N * v);
+    }
+    out->rot_sv_min = std::sqrt(std::max(0.0, ev_min));
+    out->rot_sv_max = std::sqrt(std::max(0.0, ev_max));
+    if (!(ev_min > kRankRatio * kRankRatio * ev_max) || !std::isfinite(ev_min))
         return set_error(err, AXYB_EDEGENERATE, -1,
                          "li: the joint Kronecker system is rank deficient (singular value ratio "
                          "%.1e)",
-                         out->rot_sv_min / out->rot_sv_max);
-    const Vec24 z = es.eigenvectors() * (es.eigenvalues().cwiseInverse().asDiagonal() *
-                                         (es.eigenvectors().transpose() * h));
+                         ev_max > 0.0 ? out->rot_sv_min / out->rot_sv_max : 0.0);
+    const Vec24 z = llt.solve(h);
     Mat3 X, Y;
     for (int c = 0; c < 3; ++c)
         for (int r = 0; r < 3; ++r) {

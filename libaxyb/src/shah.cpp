@@ -22,6 +22,27 @@
 namespace axyb
 {
 
+Eigen::Matrix<double, 9, 9> kronecker_sum(const axyb_pair *pairs, std::size_t m)
+{
+    // M(3r+k, 3c+l) = sum_i R_Bi(c, r) R_Ai(l, k) = K(3c+r, 3l+k) with K = sum_i b_i a_i^T, the
+    // outer product of the row-major storages b_i = B_i.R, a_i = A_i.R (Van Loan's rearrangement
+    // of a Kronecker product into an outer product). The outer product is one rank-1 update per
+    // pair on contiguous data, which the compiler vectorises; the rearrangement is done once.
+    using Vec9 = Eigen::Matrix<double, 9, 1>;
+    using RowVec9 = Eigen::Matrix<double, 1, 9>;
+    Eigen::Matrix<double, 9, 9> K = Eigen::Matrix<double, 9, 9>::Zero();
+    for (std::size_t i = 0; i < m; ++i)
+        K.noalias() +=
+            Eigen::Map<const Vec9>(pairs[i].B.R) * Eigen::Map<const RowVec9>(pairs[i].A.R);
+    Eigen::Matrix<double, 9, 9> M;
+    for (int r = 0; r < 3; ++r)
+        for (int k = 0; k < 3; ++k)
+            for (int c = 0; c < 3; ++c)
+                for (int l = 0; l < 3; ++l)
+                    M(3 * r + k, 3 * c + l) = K(3 * c + r, 3 * l + k);
+    return M;
+}
+
 // Rotations only (also used by zhuang.cpp as a sign-free first estimate). sv2 is the second
 // smallest singular value of K (the smallest is ~0 for consistent data: the null vector); svmax
 // the largest.
@@ -29,15 +50,7 @@ axyb_status shah_rotations(const axyb_pair *pairs, std::size_t m, Mat3 *RX, Mat3
                            double *svmax)
 {
     using Mat9 = Eigen::Matrix<double, 9, 9>;
-    Mat9 M = Mat9::Zero();
-    for (std::size_t i = 0; i < m; ++i) {
-        const Mat3RowCMap RA(pairs[i].A.R), RB(pairs[i].B.R);
-        const Mat3 RAt = RA.transpose();
-        // (R_B^T (x) R_A^T)(3i+k, 3j+l) = R_B(j, i) * R_A^T(k, l)
-        for (int r = 0; r < 3; ++r)
-            for (int c = 0; c < 3; ++c)
-                M.block<3, 3>(3 * r, 3 * c) += RB(c, r) * RAt;
-    }
+    const Mat9 M = kronecker_sum(pairs, m);
     const Eigen::SelfAdjointEigenSolver<Mat9> es(M.transpose() * M);
     const Eigen::Matrix<double, 9, 1> ev = es.eigenvalues(); // increasing
     const double s1 = std::sqrt(std::max(0.0, ev[8]));

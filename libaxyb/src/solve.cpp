@@ -15,72 +15,46 @@ namespace
 
 const char *const kMethodNames[] = {"auto", "ml", "zhuang", "shah", "li"};
 
-// The acceptance test of check_rotation (|R^T R - I| entrywise and |det - 1| within tol) on the
-// row-major storage itself, without a copy; the translation's finiteness rides along (t - t is 0
-// when finite, NaN otherwise, and NaN fails every comparison).
-inline bool side_ok(const axyb_transform &T, double tol)
+// c = a b for row-major 3x3 a, b (written out: the per-pair loops below call it for every pair,
+// and plain arrays keep the compiler from spilling through Eigen temporaries).
+inline void mul3(const double *a, const double *b, double *c)
 {
-    const double *r = T.R;
-    const Vec3 c0(r[0], r[3], r[6]), c1(r[1], r[4], r[7]), c2(r[2], r[5], r[8]);
-    const double det = c0.dot(c1.cross(c2));
-    const double tt = (T.t[0] - T.t[0]) + (T.t[1] - T.t[1]) + (T.t[2] - T.t[2]);
-    return std::fabs(c0.squaredNorm() - 1.0) <= tol && std::fabs(c1.squaredNorm() - 1.0) <= tol &&
-           std::fabs(c2.squaredNorm() - 1.0) <= tol && std::fabs(c0.dot(c1)) <= tol &&
-           std::fabs(c0.dot(c2)) <= tol && std::fabs(c1.dot(c2)) <= tol &&
-           std::fabs(det - 1.0) <= tol && tt == 0.0;
+    for (int r = 0; r < 3; ++r)
+        for (int k = 0; k < 3; ++k)
+            c[3 * r + k] = a[3 * r] * b[k] + a[3 * r + 1] * b[3 + k] + a[3 * r + 2] * b[6 + k];
 }
 
-// One side (A or B) of pair i: finite translation, rotation orthonormal with det +1 within tol.
-axyb_status validate_side(const axyb_transform &T, std::size_t i, char side, double tol,
-                          axyb_error *err)
+// Residual of one pair: measured A_i against predicted Y B_i X^-1 (both T_world_tool), with Y and
+// X^-1 row-major (yR, yt, xR, xt). The angle comes from |R_pred - R_meas|_F = 2 sqrt(2)
+// sin(angle / 2): for the small residuals of a solution a short asin series gives it to full
+// precision without a libm call.
+inline void residual_of(const axyb_pair &p, const double *yR, const double *yt, const double *xR,
+                        const double *xt, double *pos, double *rot)
 {
-    if (side_ok(T, tol))
-        return AXYB_OK;
-    for (int k = 0; k < 3; ++k)
-        if (!std::isfinite(T.t[k]))
-            return set_error(err, AXYB_EINPUT, (int)i,
-                             "pair %zu: %c translation %c is not finite (%g)", i, side, "xyz"[k],
-                             T.t[k]);
-    char what[200];
-    if (check_rotation(Mat3RowCMap(T.R), tol, what, sizeof what) != AXYB_OK)
-        return set_error(err, AXYB_EINPUT, (int)i, "pair %zu: %c %s", i, side, what);
-    return AXYB_OK;
-}
-
-axyb_status validate_pairs(const axyb_pair *pairs, std::size_t m, double tol, axyb_error *err)
-{
-    for (std::size_t i = 0; i < m; ++i) {
-        axyb_status s = validate_side(pairs[i].A, i, 'A', tol, err);
-        if (s != AXYB_OK)
-            return s;
-        s = validate_side(pairs[i].B, i, 'B', tol, err);
-        if (s != AXYB_OK)
-            return s;
-        if (!(pairs[i].sigma_rot >= 0.0 && std::isfinite(pairs[i].sigma_rot)) ||
-            !(pairs[i].sigma_pos >= 0.0 && std::isfinite(pairs[i].sigma_pos)))
-            return set_error(err, AXYB_EINPUT, (int)i,
-                             "pair %zu: sigma_rot %g / sigma_pos %g must be finite and >= 0", i,
-                             pairs[i].sigma_rot, pairs[i].sigma_pos);
+    double YB[9], Rp[9];
+    mul3(yR, p.B.R, YB);
+    mul3(YB, xR, Rp);
+    double d2 = 0.0, h2 = 0.0;
+    for (int r = 0; r < 3; ++r) {
+        const double tp = YB[3 * r] * xt[0] + YB[3 * r + 1] * xt[1] + YB[3 * r + 2] * xt[2] +
+                          yR[3 * r] * p.B.t[0] + yR[3 * r + 1] * p.B.t[1] +
+                          yR[3 * r + 2] * p.B.t[2] + yt[r] - p.A.t[r];
+        d2 += tp * tp;
     }
-    return AXYB_OK;
-}
-
-// Residual of one pair: measured A_i against predicted Y B_i X^-1 (both T_world_tool).
-// The angle comes from |R_pred - R_meas|_F = 2 sqrt(2) sin(angle / 2): for the small residuals
-// of a solution a short asin series gives it to full precision without a libm call.
-void residual_of(const axyb_pair &p, const Pose &Y, const Pose &Xinv, double *pos, double *rot)
-{
-    const Mat3RowCMap RA(p.A.R), RB(p.B.R);
-    const Mat3 YB = Y.R * RB;
-    const Mat3 Rp = YB * Xinv.R;
-    const Vec3 tp = YB * Xinv.t + Y.R * Vec3(p.B.t[0], p.B.t[1], p.B.t[2]) + Y.t;
-    *pos = (tp - Vec3(p.A.t[0], p.A.t[1], p.A.t[2])).norm();
-    const double h = (Rp - RA).norm() * (0.5 * M_SQRT1_2); // sin(angle / 2)
+    for (int k = 0; k < 9; ++k)
+        h2 += (Rp[k] - p.A.R[k]) * (Rp[k] - p.A.R[k]);
+    *pos = std::sqrt(d2);
+    const double h = std::sqrt(h2) * (0.5 * M_SQRT1_2); // sin(angle / 2)
     if (h < 1e-2) {
-        const double h2 = h * h; // asin(h) = h + h^3/6 + 3h^5/40 + 5h^7/112 + O(h^9 < 1e-18 h)
-        *rot = 2.0 * h * (1.0 + h2 * (1.0 / 6.0 + h2 * (3.0 / 40.0 + h2 * (5.0 / 112.0))));
+        const double s = h * h; // asin(h) = h + h^3/6 + 3h^5/40 + 5h^7/112 + O(h^9 < 1e-18 h)
+        *rot = 2.0 * h * (1.0 + s * (1.0 / 6.0 + s * (3.0 / 40.0 + s * (5.0 / 112.0))));
     } else {
-        *rot = rotation_angle(Rp.transpose() * RA);
+        double M[9]; // R_pred^T R_meas
+        for (int r = 0; r < 3; ++r)
+            for (int k = 0; k < 3; ++k)
+                M[3 * r + k] =
+                    Rp[r] * p.A.R[k] + Rp[3 + r] * p.A.R[3 + k] + Rp[6 + r] * p.A.R[6 + k];
+        *rot = rotation_angle(Mat3RowCMap(M));
     }
 }
 
@@ -99,25 +73,32 @@ void solve_positions(const axyb_pair *pairs, std::size_t m, const Mat3 &RX, cons
     // of (32) with the first solution) recovers the digits the normal equations lose.
     using Mat6 = Eigen::Matrix<double, 6, 6>;
     using Vec6 = Eigen::Matrix<double, 6, 1>;
-    Mat3 S = Mat3::Zero();
-    Vec3 g1 = Vec3::Zero(), g2 = Vec3::Zero();
+    // Sums over the pairs in plain arrays (row-major R_Ai, t_Ai, t_Bi as stored).
+    double S[9] = {0}, g1[3] = {0, 0, 0}, g2[3] = {0, 0, 0};
+    const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> RYr = RY;
+    const double *y = RYr.data();
     for (std::size_t i = 0; i < m; ++i) {
-        const Mat3RowCMap RA(pairs[i].A.R);
-        const Vec3 d = RY * Vec3(pairs[i].B.t[0], pairs[i].B.t[1], pairs[i].B.t[2]) -
-                       Vec3(pairs[i].A.t[0], pairs[i].A.t[1], pairs[i].A.t[2]);
-        S += RA;
-        g1 += RA.transpose() * d;
-        g2 -= d;
+        const double *a = pairs[i].A.R, *tb = pairs[i].B.t, *ta = pairs[i].A.t;
+        double d[3];
+        for (int r = 0; r < 3; ++r)
+            d[r] = y[3 * r] * tb[0] + y[3 * r + 1] * tb[1] + y[3 * r + 2] * tb[2] - ta[r];
+        for (int k = 0; k < 9; ++k)
+            S[k] += a[k];
+        for (int c = 0; c < 3; ++c) {
+            g1[c] += a[c] * d[0] + a[3 + c] * d[1] + a[6 + c] * d[2]; // (R_Ai^T d)_c
+            g2[c] -= d[c];
+        }
     }
+    const Mat3 Sm = Mat3RowCMap(S);
     Mat6 N;
-    N << (double)m * Mat3::Identity(), -S.transpose(), -S, (double)m * Mat3::Identity();
+    N << (double)m * Mat3::Identity(), -Sm.transpose(), -Sm, (double)m * Mat3::Identity();
     Vec6 g;
-    g << g1, g2;
+    g << g1[0], g1[1], g1[2], g2[0], g2[1], g2[2];
     const Eigen::LDLT<Mat6> ldlt(N);
     Vec6 z = ldlt.solve(g);
     // cond(F^T F) = (m + sigma_1(S)) / (m - sigma_1(S)); the normal equations lose eps times
     // that, so the refinement pass is only needed when it exceeds 1e4.
-    const double s1 = Eigen::JacobiSVD<Mat3>(S).singularValues()[0];
+    const double s1 = Eigen::JacobiSVD<Mat3>(Sm).singularValues()[0];
     if ((double)m + s1 < 1e4 * ((double)m - s1)) {
         *pX = z.head<3>();
         *pY = z.tail<3>();
@@ -248,11 +229,12 @@ axyb_status axyb_residuals(const axyb_pair *pairs, size_t m, const axyb_transfor
     if ((pairs == nullptr && m > 0) || X == nullptr || Y == nullptr)
         return set_error(err, AXYB_EINVAL, -1, "axyb_residuals: NULL argument");
     try {
-        const Pose Yp = pose_from(*Y), Xinv = pose_from(*X).inverse();
+        axyb_transform Xinv;
+        axyb_transform_inverse(X, &Xinv);
         double sp = 0.0, sr = 0.0;
         for (size_t i = 0; i < m; ++i) {
             double p, r;
-            residual_of(pairs[i], Yp, Xinv, &p, &r);
+            residual_of(pairs[i], Y->R, Y->t, Xinv.R, Xinv.t, &p, &r);
             sp += p * p;
             sr += r * r;
             if (residuals != nullptr) {
@@ -282,13 +264,14 @@ axyb_status axyb_check(const axyb_pair *pairs, size_t m, double tol, axyb_diagno
         tol = AXYB_ROT_TOL;
     try {
         std::memset(diag, 0, sizeof *diag);
-        axyb_status s = validate_pairs(pairs, m, tol, err);
+        Prepared prep;
+        axyb_status s = prepare_pairs(pairs, m, tol, &prep, err);
         if (s != AXYB_OK) {
             std::snprintf(diag->summary, sizeof diag->summary, "%s",
                           err ? err->message : "bad input");
             return s;
         }
-        return check_pairs(pairs, m, diag, err);
+        return check_pairs(pairs, m, prep, diag, err);
     } catch (const std::bad_alloc &) {
         return set_error(err, AXYB_ENOMEM, -1, "out of memory");
     } catch (...) {
@@ -318,21 +301,21 @@ axyb_status axyb_solve(const axyb_pair *pairs, size_t m, const axyb_options *opt
         axyb_transform_identity(&result->X);
         axyb_transform_identity(&result->Y);
         result->diag.pairs = (int)m;
-        axyb_status s = validate_pairs(pairs, m, opt->tol, err);
+        Prepared prep; // validated, with the R_Ai as quaternions for the check and zhuang
+        axyb_status s = prepare_pairs(pairs, m, opt->tol, &prep, err);
         if (s != AXYB_OK) {
             std::snprintf(result->diag.summary, sizeof result->diag.summary, "%s",
                           err ? err->message : "bad input");
             return s;
         }
-        std::vector<Eigen::Quaterniond> qa; // R_Ai as quaternions, shared by check and zhuang
-        s = check_pairs(pairs, m, &result->diag, err, &qa);
+        s = check_pairs(pairs, m, prep, &result->diag, err);
         if (s != AXYB_OK)
             return s;
         switch (opt->method) {
         case AXYB_METHOD_ZHUANG:
         case AXYB_METHOD_SHAH:
         case AXYB_METHOD_LI:
-            s = solve_linear(opt->method, pairs, m, opt, result, residuals, err, qa.data());
+            s = solve_linear(opt->method, pairs, m, opt, result, residuals, err, prep.qa.data());
             break;
         case AXYB_METHOD_ML:
         case AXYB_METHOD_AUTO:

@@ -33,48 +33,7 @@ namespace axyb
 
 Eigen::Quaterniond quat_from_rotation(const Mat3 &R)
 {
-    // Shepperd (1978): pick the largest of 4w^2, 4x^2, 4y^2, 4z^2 from the trace and diagonal.
-    const double t = R(0, 0) + R(1, 1) + R(2, 2);
-    const double d[4] = {t, R(0, 0), R(1, 1), R(2, 2)};
-    int k = 0;
-    for (int i = 1; i < 4; ++i)
-        if (d[i] > d[k])
-            k = i;
-    double w, x, y, z;
-    if (k == 0) {
-        const double s = 2.0 * std::sqrt(1.0 + t); // 4w
-        const double r = 1.0 / s;
-        w = 0.25 * s;
-        x = (R(2, 1) - R(1, 2)) * r;
-        y = (R(0, 2) - R(2, 0)) * r;
-        z = (R(1, 0) - R(0, 1)) * r;
-    } else if (k == 1) {
-        const double s = 2.0 * std::sqrt(1.0 + 2.0 * R(0, 0) - t); // 4x
-        const double r = 1.0 / s;
-        w = (R(2, 1) - R(1, 2)) * r;
-        x = 0.25 * s;
-        y = (R(0, 1) + R(1, 0)) * r;
-        z = (R(0, 2) + R(2, 0)) * r;
-    } else if (k == 2) {
-        const double s = 2.0 * std::sqrt(1.0 + 2.0 * R(1, 1) - t); // 4y
-        const double r = 1.0 / s;
-        w = (R(0, 2) - R(2, 0)) * r;
-        x = (R(0, 1) + R(1, 0)) * r;
-        y = 0.25 * s;
-        z = (R(1, 2) + R(2, 1)) * r;
-    } else {
-        const double s = 2.0 * std::sqrt(1.0 + 2.0 * R(2, 2) - t); // 4z
-        const double r = 1.0 / s;
-        w = (R(1, 0) - R(0, 1)) * r;
-        x = (R(0, 2) + R(2, 0)) * r;
-        y = (R(1, 2) + R(2, 1)) * r;
-        z = 0.25 * s;
-    }
-    Eigen::Quaterniond q(w, x, y, z);
-    if (q.w() < 0.0)
-        q.coeffs() = -q.coeffs();
-    q.normalize();
-    return q;
+    return shepperd([&R](int i, int j) { return R(i, j); });
 }
 
 Mat3 rotation_from_quat(const Eigen::Quaterniond &q)

@@ -30,9 +30,10 @@
 //
 // Singular set (20)-(21): (14) divides by a0, and (12) by y0, so a rotation of A_i or of Y at or
 // near 180 deg ruins the method. A change of the world frame, A'_i = W A_i and Y' = W Y (so
-// A'_i X = Y' B_i still holds, a'_i = w o a_i, y' = w o y), moves them away: when some |a0| or
-// |y0| is below kFrameTol, the 12 lines of the 24-cell (1, i, j, k, (+-1 +-i +-j +-k)/2) are tried
-// as w and the one maximising min(|a0'_i|, |y0'|) is kept; the problem is solved in that frame and
+// A'_i X = Y' B_i still holds, a'_i = w o a_i, y' = w o y), moves them away: when some |a0| is
+// below kFrameTol or |y0| below kWorldTol, the 12 lines of the 24-cell (1, i, j, k,
+// (+-1 +-i +-j +-k)/2) are tried as w: among those that give |y0'| >= kWorldTol (one always
+// does), the one maximising min_i |a0'_i| is kept; the problem is solved in that frame and
 // Y = W^T Y' restores the original one. AXYB_WARN_FRAME_CHANGE reports it. A G that is singular
 // in a frame where the check found the data well posed means y0 = 0 there (G [x; y] = c y0 = 0):
 // its null vector gives y for the frame choice. If no candidate helps, a clear error says so.
@@ -46,6 +47,11 @@
 // same equations are solved again with b'_i (a second O(m) pass, only for such X), and
 // X = X' V^T restores the flange frame.
 // AXYB_WARN_FRAME_CHANGE is set when either change was applied.
+//
+// Cost: found by solving, each change of frame is one more O(m) pass. For m > 96 the frames are
+// chosen before the full solve instead, from the x and y of a 48-pair probe (solve_rot), so
+// the full data are solved once; if that solve contradicts the probe, the search above runs on
+// all pairs.
 #include <cmath>
 #include <vector>
 
@@ -64,13 +70,17 @@ using Quat = Eigen::Quaterniond;
 using Mat6 = Eigen::Matrix<double, 6, 6>;
 using Vec6 = Eigen::Matrix<double, 6, 1>;
 
-constexpr double kFrameTol = 1e-2; // |a0| or |y0| below this: try a change of frame
+constexpr double kFrameTol = 1e-2; // some |a0| below this: try a change of world frame
+// |y0| below this (Y beyond ~157 deg): change the world frame. Every unknown of (15) is divided by
+// y0, so G is ill-conditioned by ~1/y0 (its smallest singular value is O(y0): G w = c with |c| =
+// O(1) and |w| = O(1/y0)), and noise is amplified by as much.
+constexpr double kWorldTol = 0.2;
 // |x0| below this (X beyond ~157 deg): change the flange frame. (24d) amplifies an error of |x|
 // by |x| / x0, ~5 here, ~50 at the x0 = 0.02 of (41).
 constexpr double kFlangeTol = 0.2;
 
 struct Data {
-    std::vector<Quat> a, b;
+    const Quat *a, *b;    // per pair, signs consistent (owned by solve_zhuang)
     std::vector<int> idx; // the pairs used by this solve
 };
 
@@ -118,7 +128,7 @@ inline void accumulate(const Eigen::Matrix<double, 3, 6> &G, const Vec3 &c, Mat6
 // (22)-(24) for the pairs d.idx in the world frame w and the flange frame v (b'_i = b_i o v).
 // `refine`: one step of iterative refinement (the final solve; the first estimate that only settles
 // signs does without). `early`: return right after the first least-squares solve when y0 <
-// kFrameTol, as the caller will change frames and solve again anyway.
+// kWorldTol, as the caller will change frames and solve again anyway.
 Core core(const Data &d, const Quat &w, const Quat &v, bool refine, bool early)
 {
     Core out;
@@ -130,12 +140,19 @@ Core core(const Data &d, const Quat &w, const Quat &v, bool refine, bool early)
     // Most solves run in the original frame: w o a_i = a_i then, no product needed.
     const bool ident = w.coeffs() == Quat(1, 0, 0, 0).coeffs();
     const bool vident = v.coeffs() == Quat(1, 0, 0, 0).coeffs();
+    // The sum of (17) is linear in (x, y0, y): sum a0 (a.x + b0 y0 - b.y) = sa.x + sb0 y0 - sb.y
+    // with sa = sum a0 a, sb0 = sum a0 b0, sb = sum a0 b, so it rides along in this pass.
+    Vec3 sa = Vec3::Zero(), sb = Vec3::Zero();
+    double sb0 = 0.0;
     for (int i : d.idx) {
         const Quat ap = ident ? d.a[i] : w * d.a[i];
         const Quat bp = vident ? d.b[i] : d.b[i] * v;
         out.min_a0 = std::min(out.min_a0, std::fabs(ap.w()));
         g_row(ap, bp, &G, &c);
         accumulate(G, c, &N, &h);
+        sa += ap.w() * ap.vec();
+        sb0 += ap.w() * bp.w();
+        sb += ap.w() * bp.vec();
     }
     N.triangularView<Eigen::StrictlyUpper>() = N.transpose();
     const Eigen::SelfAdjointEigenSolver<Mat6> es(N);
@@ -152,29 +169,27 @@ Core core(const Data &d, const Quat &w, const Quat &v, bool refine, bool early)
     Vec6 wv = Ninv * h;
     // Normal equations lose ~eps cond(G)^2; below cond 1e3 (error < 1e-10) no refinement needed.
     refine = refine && ev[5] > 1e6 * ev[0];
-    // One pass: the residual C - G w for the refinement step and, from the same (unrefined) w,
-    // the sign of x0 by (17), summed with weights a0^2 (a0 * (a0 x0) = a0 (a.x + b0 y0 - b.y)).
     const double y0u = 1.0 / std::sqrt(1.0 + wv.tail<3>().squaredNorm());
     const Vec3 xu = y0u * wv.head<3>(), yu = y0u * wv.tail<3>();
-    if (early && y0u < kFrameTol) {
+    if (early && y0u < kWorldTol) {
         out.y = Quat(y0u, yu.x(), yu.y(), yu.z()).normalized();
         out.x = Quat(1, 0, 0, 0);
         out.y0 = y0u;
         return out;
     }
-    Vec6 hr = Vec6::Zero();
-    double s17 = 0.0;
-    for (int i : d.idx) {
-        const Quat ap = ident ? d.a[i] : w * d.a[i];
-        const Quat b = vident ? d.b[i] : d.b[i] * v;
-        s17 += ap.w() * (ap.vec().dot(xu) + b.w() * y0u - b.vec().dot(yu));
-        if (refine) {
+    // (17), summed with weights a0^2 (a0 * (a0 x0) = a0 (a.x + b0 y0 - b.y)), from the
+    // unrefined w.
+    const double s17 = sa.dot(xu) + sb0 * y0u - sb.dot(yu);
+    if (refine) {
+        Vec6 hr = Vec6::Zero();
+        for (int i : d.idx) {
+            const Quat ap = ident ? d.a[i] : w * d.a[i];
+            const Quat b = vident ? d.b[i] : d.b[i] * v;
             g_row(ap, b, &G, &c);
             hr.noalias() += G.transpose() * (c - G * wv);
         }
-    }
-    if (refine)
         wv += Ninv * hr;
+    }
     // (24a-c), (24d)
     const double y0 = 1.0 / std::sqrt(1.0 + wv.tail<3>().squaredNorm());
     const Vec3 y = y0 * wv.tail<3>();
@@ -195,12 +210,19 @@ std::vector<Quat> candidates()
     return c;
 }
 
-// The candidate maximising min(|scalar(w o a_i)|, |scalar(w o y)|); `current` wins ties.
+// The frame for the world side. With y known (an estimate), only candidates with |scalar(w o y)|
+// >= kWorldTol count (the 24-cell always has one >= 0.5); among them, the one maximising
+// min_i |scalar(w o a_i)|. `current` wins ties. *score: that minimum over the pairs. y0 comes
+// first because it conditions the whole system, while a small a0 only weights its own pair
+// (and at m = 1000 some a0 is small in every frame).
 Quat best_frame(const Data &d, const Quat &current, const Quat *y, double *score)
 {
+    auto y_ok = [y](const Quat &w) {
+        return y == nullptr || std::fabs(w.w() * y->w() - w.vec().dot(y->vec())) >= kWorldTol;
+    };
     // min over the pairs, abandoned as soon as it cannot beat `floor`
     auto eval = [&](const Quat &w, double floor) {
-        double s = y != nullptr ? std::fabs(w.w() * y->w() - w.vec().dot(y->vec())) : INFINITY;
+        double s = INFINITY;
         for (int i : d.idx) {
             s = std::min(s, std::fabs(w.w() * d.a[i].w() - w.vec().dot(d.a[i].vec())));
             if (s <= floor)
@@ -209,14 +231,18 @@ Quat best_frame(const Data &d, const Quat &current, const Quat *y, double *score
         return s;
     };
     Quat best = current;
-    double bs = eval(current, -1.0);
+    double bs = y_ok(current) ? eval(current, -1.0) : -1.0;
     for (const Quat &w : candidates()) {
+        if (!y_ok(w))
+            continue;
         const double s = eval(w, bs);
         if (s > bs) {
             bs = s;
             best = w;
         }
     }
+    if (bs < 0.0) // no candidate meets kWorldTol (only for a y estimate that is not unit)
+        return best_frame(d, current, nullptr, score);
     *score = bs;
     return best;
 }
@@ -225,10 +251,30 @@ struct Solved {
     Quat x, y; // original frame
     double sv_min, sv_max, min_a0, abs_y0;
     bool frame_changed;
+    Quat w, v; // the world and flange frames of the solve
 };
 
-// Solves the rotation for the pairs d.idx (signs already consistent), changing frames as needed.
-axyb_status solve_rot(const Data &d, bool refine, Solved *s, axyb_error *err)
+// The 24-cell line v maximising |scalar(x o v)| (>= 0.5 for every x); identity when |x0| is
+// already above kFlangeTol.
+Quat flange_frame(const Quat &x)
+{
+    Quat v(1, 0, 0, 0);
+    double best = std::fabs(x.w());
+    if (best >= kFlangeTol)
+        return v;
+    for (const Quat &cand : candidates()) {
+        const double s0 = std::fabs((x * cand).w());
+        if (s0 > best) {
+            best = s0;
+            v = cand;
+        }
+    }
+    return v;
+}
+
+// Solves the rotation for the pairs d.idx (signs already consistent), changing frames as needed:
+// solve, look at y0 and x0, change frames and solve again. Up to three O(m) passes.
+axyb_status search_rot(const Data &d, bool refine, Solved *s, axyb_error *err)
 {
     Quat w(1, 0, 0, 0);
     double score = INFINITY;
@@ -242,7 +288,7 @@ axyb_status solve_rot(const Data &d, bool refine, Solved *s, axyb_error *err)
                          "(a0 = 0, eq. 21); use method shah or li");
     const Quat one(1, 0, 0, 0);
     Core c = core(d, w, one, refine, true);
-    if (c.singular || std::fabs(c.y0) < kFrameTol) {
+    if (c.singular || std::fabs(c.y0) < kWorldTol) {
         bool changed = false;
         // Estimate y in the original frame: from the solution, or from G's null vector when
         // y0 = 0 made G singular.
@@ -271,15 +317,8 @@ axyb_status solve_rot(const Data &d, bool refine, Solved *s, axyb_error *err)
                          "zhuang: Y is a half-turn (y0 = 0, eq. 21) in every frame tried");
     // Flange frame: v maximising |scalar(x o v)| = |x . v*| over the 24-cell lines.
     Quat v = one;
-    if (!c.singular && std::fabs(c.x.w()) < kFlangeTol) {
-        double best = std::fabs(c.x.w());
-        for (const Quat &cand : candidates()) {
-            const double s0 = std::fabs((c.x * cand).w());
-            if (s0 > best) {
-                best = s0;
-                v = cand;
-            }
-        }
+    if (!c.singular) {
+        v = flange_frame(c.x);
         if (v.coeffs() != one.coeffs()) {
             const Core cv = core(d, w, v, refine, false);
             if (!cv.singular)
@@ -295,7 +334,53 @@ axyb_status solve_rot(const Data &d, bool refine, Solved *s, axyb_error *err)
     s->min_a0 = c.min_a0;
     s->abs_y0 = std::fabs(c.y0);
     s->frame_changed = w.coeffs() != one.coeffs() || v.coeffs() != one.coeffs();
+    s->w = w;
+    s->v = v;
     return AXYB_OK;
+}
+
+// search_rot with the frames chosen before the full solve. Every change of frame search_rot
+// makes costs a full pass over the pairs, and on cells like (41), with BASE and TOOL both near a
+// half-turn, it makes two. The frames only need a rough x and y: search_rot on an evenly spaced
+// probe of kProbe pairs gives them; one pass over all pairs in those frames follows. If that
+// solve shows the probe misled (G singular, or y0 or x0 still small), search_rot on all pairs
+// decides as before, so the answer never depends on the probe being representative.
+axyb_status solve_rot(const Data &d, bool refine, Solved *s, axyb_error *err)
+{
+    constexpr std::size_t kProbe = 48;
+    const std::size_t n = d.idx.size();
+    if (n > 2 * kProbe) {
+        Data probe{d.a, d.b, {}};
+        probe.idx.reserve(kProbe);
+        for (std::size_t k = 0; k < kProbe; ++k)
+            probe.idx.push_back(d.idx[k * n / kProbe]);
+        Solved ps;
+        if (search_rot(probe, false, &ps, nullptr) == AXYB_OK) {
+            double score = INFINITY;
+            for (int i : d.idx)
+                score = std::min(score, std::fabs(d.a[i].w()));
+            Quat w(1, 0, 0, 0);
+            if (score < kFrameTol || std::fabs(ps.y.w()) < kWorldTol)
+                w = best_frame(d, w, &ps.y, &score);
+            const Quat v = flange_frame(ps.x);
+            const Core c = core(d, w, v, refine, false);
+            if (score > 1e-12 && !c.singular && c.y0 >= 0.5 * kWorldTol &&
+                std::fabs(c.x.w()) >= 0.5 * kFlangeTol) {
+                const Quat one(1, 0, 0, 0);
+                s->x = c.x * v.conjugate();
+                s->y = w.conjugate() * c.y;
+                s->sv_min = c.sv_min;
+                s->sv_max = c.sv_max;
+                s->min_a0 = c.min_a0;
+                s->abs_y0 = std::fabs(c.y0);
+                s->frame_changed = w.coeffs() != one.coeffs() || v.coeffs() != one.coeffs();
+                s->w = w;
+                s->v = v;
+                return AXYB_OK;
+            }
+        }
+    }
+    return search_rot(d, refine, s, err);
 }
 
 } // namespace
@@ -303,21 +388,21 @@ axyb_status solve_rot(const Data &d, bool refine, Solved *s, axyb_error *err)
 axyb_status solve_zhuang(const axyb_pair *pairs, std::size_t m, const Quat *qa, LinearOut *out,
                          axyb_error *err)
 {
-    Data d;
-    d.a.resize(m);
-    d.b.resize(m);
+    std::vector<Quat> qa_signed(m), qb(m);
     for (std::size_t i = 0; i < m; ++i) {
-        d.a[i] = qa != nullptr ? qa[i] : quat_from_rotation(Mat3RowCMap(pairs[i].A.R));
-        d.b[i] = quat_from_rotation(Mat3RowCMap(pairs[i].B.R));
+        qa_signed[i] = qa != nullptr ? qa[i] : quat_from_rows(pairs[i].A.R);
+        qb[i] = quat_from_rows(pairs[i].B.R);
     }
+    Data d{qa_signed.data(), qb.data(), {}};
+    Quat *const a = qa_signed.data(); // the signs of a_i are settled here (d.a reads them)
     // Signs, step 1: against pair 0.
     bool all = true;
     d.idx.reserve(m);
     for (std::size_t i = 0; i < m; ++i) {
         const double bb = d.b[0].coeffs().dot(d.b[i].coeffs());
         if (std::fabs(bb) >= 0.5) {
-            if (d.a[0].coeffs().dot(d.a[i].coeffs()) * bb < 0.0)
-                d.a[i].coeffs() = -d.a[i].coeffs();
+            if (a[0].coeffs().dot(a[i].coeffs()) * bb < 0.0)
+                a[i].coeffs() = -a[i].coeffs();
             d.idx.push_back((int)i);
         } else {
             all = false;
@@ -349,8 +434,8 @@ axyb_status solve_zhuang(const axyb_pair *pairs, std::size_t m, const Quat *qa, 
             }
         }
         for (std::size_t i = 0; i < m; ++i)
-            if (d.a[i].coeffs().dot(L * d.b[i].coeffs()) < 0.0)
-                d.a[i].coeffs() = -d.a[i].coeffs();
+            if (a[i].coeffs().dot(L * d.b[i].coeffs()) < 0.0)
+                a[i].coeffs() = -a[i].coeffs();
         d.idx.resize(m);
         for (std::size_t i = 0; i < m; ++i)
             d.idx[i] = (int)i;
