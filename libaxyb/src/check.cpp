@@ -186,6 +186,7 @@ axyb_status prepare_pairs(const axyb_pair *pairs, std::size_t m, double tol, Pre
                           axyb_error *err)
 {
     prep->qa.resize(m);
+    prep->qb.resize(m);
     Mat3 S = Mat3::Zero();
     for (std::size_t i = 0; i < m; ++i) {
         const axyb_pair &p = pairs[i];
@@ -199,6 +200,7 @@ axyb_status prepare_pairs(const axyb_pair *pairs, std::size_t m, double tol, Pre
             return pair_error(p, i, tol, err);
         S += Mat3RowCMap(p.A.R);
         prep->qa[i] = quat_from_rows(p.A.R);
+        prep->qb[i] = quat_from_rows(p.B.R);
     }
     prep->S = S;
     return AXYB_OK;

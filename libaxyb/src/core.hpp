@@ -102,9 +102,9 @@ struct LinearOut {
     double min_abs_a0 = 0.0, abs_y0 = 0.0; // zhuang only
     unsigned warnings = 0;
 };
-// qa (may be NULL): quat_from_rotation(R_Ai) per pair, as check_pairs computed them.
+// qa, qb (may be NULL): quat_from_rotation(R_Ai), (R_Bi) per pair, as prepare_pairs computed them.
 axyb_status solve_zhuang(const axyb_pair *pairs, std::size_t m, const Eigen::Quaterniond *qa,
-                         LinearOut *out, axyb_error *err);
+                         const Eigen::Quaterniond *qb, LinearOut *out, axyb_error *err);
 axyb_status solve_shah(const axyb_pair *pairs, std::size_t m, LinearOut *out, axyb_error *err);
 axyb_status solve_li(const axyb_pair *pairs, std::size_t m, LinearOut *out, axyb_error *err);
 // shah.cpp: the rotations alone (sign-free; zhuang.cpp uses it as a first estimate to settle
@@ -119,6 +119,7 @@ axyb_status shah_rotations(const axyb_pair *pairs, std::size_t m, Mat3 *RX, Mat3
 // one pass over the pairs (at m = 1000 every pass over the pairs costs several microseconds).
 struct Prepared {
     std::vector<Eigen::Quaterniond> qa; // quat_from_rotation(R_Ai), w >= 0
+    std::vector<Eigen::Quaterniond> qb; // quat_from_rotation(R_Bi), w >= 0
     Mat3 S = Mat3::Zero();              // sum_i R_Ai
 };
 // Validates every pair (finite translations, rotations orthonormal with det +1 within tol,

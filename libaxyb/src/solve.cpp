@@ -58,6 +58,61 @@ inline void residual_of(const axyb_pair &p, const double *yR, const double *yt, 
     }
 }
 
+// axyb_residuals with the rotations of A_i and B_i as quaternions (prepare_pairs). The predicted
+// rotation y o b_i o x* is one 4x4 product per pair (L b_i, L fixed by x and y), and the angle
+// comes from the chord |p - a| = 2 sin(angle / 4) of unit quaternions (signs aligned), as exact
+// as the matrix route for small angles at about half its arithmetic. The positions are as in
+// residual_of. test_libaxyb_solve checks it against axyb_residuals.
+void residuals_quat(const axyb_pair *pairs, std::size_t m, const Eigen::Quaterniond *qa,
+                    const Eigen::Quaterniond *qb, const axyb_transform &X, const axyb_transform &Y,
+                    axyb_residual *residuals, double *rms_position, double *rms_rotation)
+{
+    const Eigen::Quaterniond x = quat_from_rows(X.R), y = quat_from_rows(Y.R);
+    Eigen::Matrix4d L; // q -> y o q o x* on the coefficient vectors (x, y, z, w order)
+    for (int k = 0; k < 4; ++k) {
+        Eigen::Quaterniond e(0, 0, 0, 0);
+        e.coeffs()[k] = 1.0;
+        L.col(k) = (y * e * x.conjugate()).coeffs();
+    }
+    axyb_transform Xinv;
+    axyb_transform_inverse(&X, &Xinv);
+    const double *yR = Y.R, *xt = Xinv.t;
+    double sp = 0.0, sr = 0.0;
+    for (std::size_t i = 0; i < m; ++i) {
+        const axyb_pair &p = pairs[i];
+        const double *b = p.B.R;
+        double u[3], d2 = 0.0;
+        for (int r = 0; r < 3; ++r) // R_B t_Xinv + t_B
+            u[r] = b[3 * r] * xt[0] + b[3 * r + 1] * xt[1] + b[3 * r + 2] * xt[2] + p.B.t[r];
+        for (int r = 0; r < 3; ++r) {
+            const double e =
+                yR[3 * r] * u[0] + yR[3 * r + 1] * u[1] + yR[3 * r + 2] * u[2] + Y.t[r] - p.A.t[r];
+            d2 += e * e;
+        }
+        const Eigen::Vector4d q = L * qb[i].coeffs(), a = qa[i].coeffs();
+        const Eigen::Vector4d diff =
+            q.dot(a) >= 0.0 ? Eigen::Vector4d(q - a) : Eigen::Vector4d(q + a);
+        const double h = 0.5 * diff.norm(); // sin(angle / 4)
+        double rot;
+        if (h < 1e-2) {
+            const double s = h * h; // asin(h) = h + h^3/6 + 3h^5/40 + 5h^7/112 + O(h^9 < 1e-18 h)
+            rot = 4.0 * h * (1.0 + s * (1.0 / 6.0 + s * (3.0 / 40.0 + s * (5.0 / 112.0))));
+        } else {
+            rot = 4.0 * std::asin(std::min(1.0, h));
+        }
+        const double pos = std::sqrt(d2);
+        sp += d2;
+        sr += rot * rot;
+        if (residuals != nullptr) {
+            residuals[i].position = pos;
+            residuals[i].rotation = rot;
+            residuals[i].outlier = 0;
+        }
+    }
+    *rms_position = m > 0 ? std::sqrt(sp / (double)m) : 0.0;
+    *rms_rotation = m > 0 ? std::sqrt(sr / (double)m) : 0.0;
+}
+
 } // namespace
 
 namespace axyb
@@ -122,14 +177,15 @@ void solve_positions(const axyb_pair *pairs, std::size_t m, const Mat3 &RX, cons
 
 axyb_status solve_linear(axyb_method method, const axyb_pair *pairs, std::size_t m,
                          const axyb_options *opt, axyb_result *result, axyb_residual *residuals,
-                         axyb_error *err, const Eigen::Quaterniond *qa)
+                         axyb_error *err, const Eigen::Quaterniond *qa,
+                         const Eigen::Quaterniond *qb)
 {
     (void)opt;
     LinearOut out;
     axyb_status s;
     switch (method) {
     case AXYB_METHOD_ZHUANG:
-        s = solve_zhuang(pairs, m, qa, &out, err);
+        s = solve_zhuang(pairs, m, qa, qb, &out, err);
         break;
     case AXYB_METHOD_SHAH:
         s = solve_shah(pairs, m, &out, err);
@@ -179,6 +235,11 @@ axyb_status solve_linear(axyb_method method, const axyb_pair *pairs, std::size_t
         if (!std::isfinite(result->X.R[k]) || !std::isfinite(result->Y.R[k]))
             return set_error(err, AXYB_EDEGENERATE, -1, "%s produced a non-finite rotation",
                              axyb_method_name(method));
+    if (qa != nullptr && qb != nullptr) {
+        residuals_quat(pairs, m, qa, qb, result->X, result->Y, residuals, &result->rms_position,
+                       &result->rms_rotation);
+        return clear_error(err);
+    }
     return axyb_residuals(pairs, m, &result->X, &result->Y, residuals, &result->rms_position,
                           &result->rms_rotation, err);
 }
@@ -315,7 +376,8 @@ axyb_status axyb_solve(const axyb_pair *pairs, size_t m, const axyb_options *opt
         case AXYB_METHOD_ZHUANG:
         case AXYB_METHOD_SHAH:
         case AXYB_METHOD_LI:
-            s = solve_linear(opt->method, pairs, m, opt, result, residuals, err, prep.qa.data());
+            s = solve_linear(opt->method, pairs, m, opt, result, residuals, err, prep.qa.data(),
+                             prep.qb.data());
             break;
         case AXYB_METHOD_ML:
         case AXYB_METHOD_AUTO:

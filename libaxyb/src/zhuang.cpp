@@ -385,13 +385,13 @@ axyb_status solve_rot(const Data &d, bool refine, Solved *s, axyb_error *err)
 
 } // namespace
 
-axyb_status solve_zhuang(const axyb_pair *pairs, std::size_t m, const Quat *qa, LinearOut *out,
-                         axyb_error *err)
+axyb_status solve_zhuang(const axyb_pair *pairs, std::size_t m, const Quat *qa, const Quat *qb_in,
+                         LinearOut *out, axyb_error *err)
 {
     std::vector<Quat> qa_signed(m), qb(m);
     for (std::size_t i = 0; i < m; ++i) {
         qa_signed[i] = qa != nullptr ? qa[i] : quat_from_rows(pairs[i].A.R);
-        qb[i] = quat_from_rows(pairs[i].B.R);
+        qb[i] = qb_in != nullptr ? qb_in[i] : quat_from_rows(pairs[i].B.R);
     }
     Data d{qa_signed.data(), qb.data(), {}};
     Quat *const a = qa_signed.data(); // the signs of a_i are settled here (d.a reads them)

@@ -408,6 +408,48 @@ static void test_residuals(void **state)
     assert_int_equal(axyb_residuals(p, 5, NULL, &Y, r, &rp, &rr, &err), AXYB_EINVAL);
 }
 
+/* The residuals axyb_solve returns (computed from the quaternions of its validation pass) equal
+ * axyb_residuals (3x3 matrix products) at the returned X, Y: noisy pairs, one pair rotated by
+ * 0.5 rad (outside the short series), for every linear method. */
+static void test_solve_residuals_match(void **state)
+{
+    (void)state;
+    rng g = {0x5eed000au};
+    enum { M = 40 };
+    axyb_transform X, Y;
+    random_xy(&g, &X, &Y);
+    axyb_pair p[M];
+    for (int i = 0; i < M; ++i) {
+        axyb_transform B, N = {{0}, {rng_range(&g, -0.1, 0.1), 0.0, 0.2}};
+        rng_transform(&g, 1000.0, &B);
+        make_pair(&X, &Y, &B, &p[i]);
+        rng_rotation_angle(&g, i == 7 ? 0.5 : 1e-3, N.R);
+        axyb_transform_compose(&N, &p[i].A, &p[i].A);
+    }
+    for (int k = 0; k < 3; ++k) {
+        axyb_options opt;
+        axyb_options_default(&opt);
+        opt.method = kLinear[k];
+        axyb_result res;
+        axyb_residual rs[M], rr[M];
+        axyb_error err;
+        if (axyb_solve(p, M, &opt, &res, rs, &err) != AXYB_OK)
+            fail_msg("%s: %s", axyb_method_name(opt.method), err.message);
+        double rp, rrot;
+        assert_int_equal(axyb_residuals(p, M, &res.X, &res.Y, rr, &rp, &rrot, &err), AXYB_OK);
+        for (int i = 0; i < M; ++i) {
+            if (!(fabs(rs[i].position - rr[i].position) <= 1e-9 * (1.0 + rr[i].position) &&
+                  fabs(rs[i].rotation - rr[i].rotation) <= 1e-12 * (1.0 + rr[i].rotation)))
+                fail_msg("%s pair %d: solve residual %.15g / %.15g, axyb_residuals %.15g / %.15g",
+                         axyb_method_name(opt.method), i, rs[i].position, rs[i].rotation,
+                         rr[i].position, rr[i].rotation);
+        }
+        assert_true(rr[7].rotation > 0.4);
+        assert_true(fabs(res.rms_position - rp) <= 1e-9 * rp);
+        assert_true(fabs(res.rms_rotation - rrot) <= 1e-12 * rrot);
+    }
+}
+
 static void test_options_and_names(void **state)
 {
     (void)state;
@@ -440,7 +482,7 @@ int main(void)
         cmocka_unit_test(test_exact_y_near_pi), cmocka_unit_test(test_exact_sign_traps),
         cmocka_unit_test(test_puma_table1),     cmocka_unit_test(test_invalid_input),
         cmocka_unit_test(test_residuals),       cmocka_unit_test(test_options_and_names),
-        cmocka_unit_test(test_x_near_pi_noisy),
+        cmocka_unit_test(test_x_near_pi_noisy), cmocka_unit_test(test_solve_residuals_match),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
