@@ -125,6 +125,79 @@ inline void accumulate(const Eigen::Matrix<double, 3, 6> &G, const Vec3 &c, Mat6
     }
 }
 
+// The sums of the first pass of core(): N = sum G_i^T G_i (lower triangle, 21 entries, column by
+// column), h = sum G_i^T c_i, |C|^2 and the sums of (17). One kernel for one pair (T = double)
+// and for two pairs in the lanes of an Eigen::Array2d (T = Array2d): the lanes halve the
+// arithmetic of this, the method's one O(m) pass (the compiler does not vectorise the scalar
+// form: a floating-point sum must keep its order, which two explicit lanes change by design).
+template <class T> struct Sums {
+    T N[21], h[6], sa[3], sb[3], sb0, ctc;
+};
+
+inline double splat(double x, double)
+{
+    return x;
+}
+inline Eigen::Array2d splat(double x, const Eigen::Array2d &)
+{
+    return Eigen::Array2d::Constant(x);
+}
+
+template <class T> void sums_zero(Sums<T> *s)
+{
+    const T z = splat(0.0, T());
+    for (T &x : s->N)
+        x = z;
+    for (int k = 0; k < 3; ++k)
+        s->h[k] = s->h[3 + k] = s->sa[k] = s->sb[k] = z;
+    s->sb0 = s->ctc = z;
+}
+
+// G_i, c_i of (13)-(14) for a' = (a0, a), b' = (b0, b) (as g_row), accumulated into *s.
+template <class T>
+inline void sums_add(const T &a0, const T &ax, const T &ay, const T &az, const T &b0, const T &bx,
+                     const T &by, const T &bz, Sums<T> *s)
+{
+    const T r = splat(1.0, a0) / a0;
+    const T a[3] = {ax, ay, az}, b[3] = {bx, by, bz};
+    const T ar[3] = {ax * r, ay * r, az * r};
+    T g[3][6];
+    for (int i = 0; i < 3; ++i)
+        for (int k = 0; k < 3; ++k) {
+            g[i][k] = ar[i] * a[k];
+            g[i][3 + k] = -ar[i] * b[k];
+        }
+    for (int i = 0; i < 3; ++i) {
+        g[i][i] += a0;
+        g[i][3 + i] -= b0;
+    }
+    g[0][1] -= az, g[0][2] += ay, g[1][0] += az, g[1][2] -= ax, g[2][0] -= ay, g[2][1] += ax;
+    g[0][4] -= bz, g[0][5] += by, g[1][3] += bz, g[1][5] -= bx, g[2][3] -= by, g[2][4] += bx;
+    const T br = b0 * r;
+    const T c[3] = {bx - br * ax, by - br * ay, bz - br * az};
+    int e = 0;
+    for (int k = 0; k < 6; ++k) {
+        for (int j = k; j < 6; ++j)
+            s->N[e++] += g[0][j] * g[0][k] + g[1][j] * g[1][k] + g[2][j] * g[2][k];
+        s->h[k] += g[0][k] * c[0] + g[1][k] * c[1] + g[2][k] * c[2];
+    }
+    s->ctc += c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+    for (int k = 0; k < 3; ++k) {
+        s->sa[k] += a0 * a[k];
+        s->sb[k] += a0 * b[k];
+    }
+    s->sb0 += a0 * b0;
+}
+
+inline double lane_sum(double x)
+{
+    return x;
+}
+inline double lane_sum(const Eigen::Array2d &x)
+{
+    return x[0] + x[1];
+}
+
 // (22)-(24) for the pairs d.idx in the world frame w and the flange frame v (b'_i = b_i o v).
 // `refine`: one step of iterative refinement (the final solve; the first estimate that only settles
 // signs does without). `early`: return right after the first least-squares solve when y0 <
@@ -142,18 +215,45 @@ Core core(const Data &d, const Quat &w, const Quat &v, bool refine, bool early)
     const bool vident = v.coeffs() == Quat(1, 0, 0, 0).coeffs();
     // The sum of (17) is linear in (x, y0, y): sum a0 (a.x + b0 y0 - b.y) = sa.x + sb0 y0 - sb.y
     // with sa = sum a0 a, sb0 = sum a0 b0, sb = sum a0 b, so it rides along in this pass.
-    Vec3 sa = Vec3::Zero(), sb = Vec3::Zero();
-    double sb0 = 0.0;
-    for (int i : d.idx) {
+    // Frame-changed quaternions, laid out component by component so that pairs 2k and 2k+1
+    // sit in the two lanes of one load.
+    const std::size_t n = d.idx.size();
+    std::vector<double> soa(8 * n);
+    double *q[8];
+    for (int k = 0; k < 8; ++k)
+        q[k] = soa.data() + k * n;
+    for (std::size_t k = 0; k < n; ++k) {
+        const int i = d.idx[k];
         const Quat ap = ident ? d.a[i] : w * d.a[i];
         const Quat bp = vident ? d.b[i] : d.b[i] * v;
         out.min_a0 = std::min(out.min_a0, std::fabs(ap.w()));
-        g_row(ap, bp, &G, &c);
-        accumulate(G, c, &N, &h);
-        sa += ap.w() * ap.vec();
-        sb0 += ap.w() * bp.w();
-        sb += ap.w() * bp.vec();
+        q[0][k] = ap.w(), q[1][k] = ap.x(), q[2][k] = ap.y(), q[3][k] = ap.z();
+        q[4][k] = bp.w(), q[5][k] = bp.x(), q[6][k] = bp.y(), q[7][k] = bp.z();
     }
+    using L2 = Eigen::Array2d;
+    using M2 = Eigen::Map<const L2>;
+    Sums<L2> s2;
+    sums_zero(&s2);
+    std::size_t k = 0;
+    for (; k + 1 < n; k += 2)
+        sums_add<L2>(M2(q[0] + k), M2(q[1] + k), M2(q[2] + k), M2(q[3] + k), M2(q[4] + k),
+                     M2(q[5] + k), M2(q[6] + k), M2(q[7] + k), &s2);
+    Sums<double> s1;
+    sums_zero(&s1);
+    if (k < n)
+        sums_add<double>(q[0][k], q[1][k], q[2][k], q[3][k], q[4][k], q[5][k], q[6][k], q[7][k],
+                         &s1);
+    int e = 0;
+    for (int c0 = 0; c0 < 6; ++c0) {
+        for (int r0 = c0; r0 < 6; ++r0, ++e)
+            N(r0, c0) = lane_sum(s2.N[e]) + s1.N[e];
+        h[c0] = lane_sum(s2.h[c0]) + s1.h[c0];
+    }
+    const double ctc = lane_sum(s2.ctc) + s1.ctc, sb0 = lane_sum(s2.sb0) + s1.sb0;
+    const Vec3 sa(lane_sum(s2.sa[0]) + s1.sa[0], lane_sum(s2.sa[1]) + s1.sa[1],
+                  lane_sum(s2.sa[2]) + s1.sa[2]);
+    const Vec3 sb(lane_sum(s2.sb[0]) + s1.sb[0], lane_sum(s2.sb[1]) + s1.sb[1],
+                  lane_sum(s2.sb[2]) + s1.sb[2]);
     N.triangularView<Eigen::StrictlyUpper>() = N.transpose();
     const Eigen::SelfAdjointEigenSolver<Mat6> es(N);
     const Vec6 ev = es.eigenvalues();
@@ -168,7 +268,16 @@ Core core(const Data &d, const Quat &w, const Quat &v, bool refine, bool early)
         es.eigenvectors() * ev.cwiseInverse().asDiagonal() * es.eigenvectors().transpose();
     Vec6 wv = Ninv * h;
     // Normal equations lose ~eps cond(G)^2; below cond 1e3 (error < 1e-10) no refinement needed.
-    refine = refine && ev[5] > 1e6 * ev[0];
+    // Nor is it when the data are noisy: the rounding error of the normal equations, ~eps cond(N)
+    // |w| (with a margin of 1e3 for the accumulation), is then far below the least-squares
+    // solution's own standard deviation, sqrt(rho^2 / dof / ev_min) along its weakest direction,
+    // with rho^2 = |C|^2 - h.w the residual sum of squares. Noise-free data have rho^2 at rounding
+    // level and are refined.
+    const double dof = 3.0 * (double)d.idx.size() - 6.0;
+    const double rho2 = std::max(0.0, ctc - h.dot(wv));
+    const bool noisy = dof > 0.0 && 1e3 * 2.2e-16 * (ev[5] / ev[0]) * wv.norm() <
+                                        1e-3 * std::sqrt(rho2 / dof / ev[0]);
+    refine = refine && ev[5] > 1e6 * ev[0] && !noisy;
     const double y0u = 1.0 / std::sqrt(1.0 + wv.tail<3>().squaredNorm());
     const Vec3 xu = y0u * wv.head<3>(), yu = y0u * wv.tail<3>();
     if (early && y0u < kWorldTol) {
