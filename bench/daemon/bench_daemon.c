@@ -10,8 +10,13 @@
  *  4. Peak RSS: VmHWM from /proc/PID/status at the end.
  *
  * Usage: bench_daemon [--seconds S] [--port P] [--axybd PATH] [--recv-buf BYTES]
+ *                     [--batch-ms MS] [--bare] [--cpu-only]
  * --recv-buf appends LCM's recv_buf_size=BYTES to the daemon's URL (SO_RCVBUF; the kernel caps it
- * at net.core.rmem_max). */
+ * at net.core.rmem_max). --batch-ms sets the daemon's [lcm] batch_ms. --bare runs, instead of
+ * axybd, a subscriber that does nothing per message (this program in its --subscriber role: the
+ * same two channels, lcm_handle until the queue is empty, then with --batch-ms a sleep of that
+ * long), and measures only the CPU phase: the floor that LCM itself costs at these rates.
+ * --cpu-only skips the throughput bursts (quicker comparisons). */
 #include <errno.h>
 #include <fcntl.h>
 #include <math.h>
@@ -19,6 +24,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <poll.h>
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
@@ -158,25 +164,22 @@ static double proc_cpu_s(pid_t pid)
     return (double)(ut + st) / sysconf(_SC_CLK_TCK);
 }
 
-/* CPU seconds of each thread (the main loop, LCM's receive thread), for the split. */
+/* CPU seconds of each thread (the main loop, LCM's receive thread), for the split: the
+ * scheduler's exact run time (schedstat, ns) rather than utime+stime, which are sampled at
+ * clock ticks (10 ms) and too coarse for a thread that runs a few microseconds at a time. */
 static int thread_cpu(pid_t pid, double *cpu, int max)
 {
     char path[96];
     int n = 0;
     for (int tid = pid; tid < pid + 64 && n < max; tid++) {
-        snprintf(path, sizeof path, "/proc/%d/task/%d/stat", (int)pid, tid);
+        snprintf(path, sizeof path, "/proc/%d/task/%d/schedstat", (int)pid, tid);
         FILE *f = fopen(path, "r");
         if (f == NULL)
             continue;
-        char buf[1024];
-        size_t len = fread(buf, 1, sizeof buf - 1, f);
+        unsigned long long ns = 0;
+        if (fscanf(f, "%llu", &ns) == 1)
+            cpu[n++] = ns * 1e-9;
         fclose(f);
-        buf[len] = '\0';
-        char *p = strrchr(buf, ')');
-        unsigned long ut = 0, st = 0;
-        if (p &&
-            sscanf(p + 2, "%*c %*d %*d %*d %*d %*d %*u %*u %*u %*u %*u %lu %lu", &ut, &st) == 2)
-            cpu[n++] = (double)(ut + st) / sysconf(_SC_CLK_TCK);
     }
     return n;
 }
@@ -201,14 +204,60 @@ static int cmp_double(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
+static void on_nothing(const lcm_recv_buf_t *rb, const char *ch, void *user)
+{
+    (void)rb;
+    (void)ch;
+    (*(long *)user)++;
+}
+
+/* --subscriber URL BATCH_MS: the bare LCM subscriber (runs until killed). */
+static int bare_subscriber(const char *url, int batch_ms)
+{
+    lcm_t *lcm = lcm_create(url);
+    if (lcm == NULL)
+        return 1;
+    long n = 0;
+    lcm_subscribe(lcm, "AXYB_TRACKER", on_nothing, &n);
+    lcm_subscribe(lcm, "AXYB_JOINTS", on_nothing, &n);
+    struct pollfd pfd = {.fd = lcm_get_fileno(lcm), .events = POLLIN};
+    for (;;) {
+        if (poll(&pfd, 1, -1) < 0 && errno != EINTR)
+            return 1;
+        while (lcm_handle_timeout(lcm, 0) > 0) {
+        }
+        if (batch_ms > 0) {
+            struct timespec ts = {batch_ms / 1000, (batch_ms % 1000) * 1000000L};
+            nanosleep(&ts, NULL);
+        }
+    }
+}
+
 int main(int argc, char **argv)
 {
+    if (argc == 4 && strcmp(argv[1], "--subscriber") == 0)
+        return bare_subscriber(argv[2], atoi(argv[3]));
     double seconds = 20;
     int port = 7851;
     const char *axybd = AXYB_BINARY_DIR "/daemon/axybd";
     long recv_buf = 0;
-    for (int i = 1; i + 1 < argc; i += 2) {
-        if (strcmp(argv[i], "--seconds") == 0)
+    int batch_ms = -1, bare = 0, cpu_only = 0;
+    for (int i = 1; i < argc; i++) {
+        if (strcmp(argv[i], "--bare") == 0) {
+            bare = 1;
+            continue;
+        }
+        if (strcmp(argv[i], "--cpu-only") == 0) {
+            cpu_only = 1;
+            continue;
+        }
+        if (i + 1 >= argc) {
+            fprintf(stderr, "bench_daemon: %s needs a value\n", argv[i]);
+            return 2;
+        }
+        if (strcmp(argv[i], "--batch-ms") == 0)
+            batch_ms = atoi(argv[i + 1]);
+        else if (strcmp(argv[i], "--seconds") == 0)
             seconds = atof(argv[i + 1]);
         else if (strcmp(argv[i], "--port") == 0)
             port = atoi(argv[i + 1]);
@@ -216,20 +265,30 @@ int main(int argc, char **argv)
             axybd = argv[i + 1];
         else if (strcmp(argv[i], "--recv-buf") == 0)
             recv_buf = atol(argv[i + 1]);
+        else {
+            fprintf(stderr, "bench_daemon: unknown option %s\n", argv[i]);
+            return 2;
+        }
+        i++;
     }
     char dir[] = "/tmp/axybd-bench-XXXXXX";
     if (mkdtemp(dir) == NULL)
         return 1;
-    char conf[128], url[96], logp[128];
+    char conf[128], url[96], sub_url[160], logp[128];
     snprintf(conf, sizeof conf, "%s/axybd.conf", dir);
     snprintf(logp, sizeof logp, "%s/axybd.log", dir);
     snprintf(url, sizeof url, "udpm://239.255.76.67:%d?ttl=0", port);
+    /* The bare subscriber gets the URL axybd would make of it (2 MiB receive buffer). */
+    snprintf(sub_url, sizeof sub_url, "%s&recv_buf_size=%ld", url,
+             recv_buf > 0 ? recv_buf : 2L << 20);
     FILE *f = fopen(conf, "w");
     if (recv_buf > 0)
-        fprintf(f, "[lcm]\nurl = %s&recv_buf_size=%ld\n[state]\ndirectory = %s/state\n", url,
-                recv_buf, dir);
+        fprintf(f, "[lcm]\nurl = %s&recv_buf_size=%ld\n", url, recv_buf);
     else
-        fprintf(f, "[lcm]\nurl = %s\n[state]\ndirectory = %s/state\n", url, dir);
+        fprintf(f, "[lcm]\nurl = %s\n", url);
+    if (batch_ms >= 0)
+        fprintf(f, "batch_ms = %d\n", batch_ms);
+    fprintf(f, "[state]\ndirectory = %s/state\n", dir);
     fclose(f);
 
     bench b;
@@ -254,6 +313,11 @@ int main(int argc, char **argv)
     if (b.pid == 0) {
         int fd = open(logp, O_WRONLY | O_CREAT | O_TRUNC, 0644);
         dup2(fd, 2);
+        if (bare) {
+            char ms[16];
+            snprintf(ms, sizeof ms, "%d", batch_ms > 0 ? batch_ms : 0);
+            execl("/proc/self/exe", "bench_daemon", "--subscriber", sub_url, ms, (char *)NULL);
+        }
         execl(axybd, "axybd", "--config", conf, (char *)NULL);
         _exit(127);
     }
@@ -296,13 +360,29 @@ int main(int argc, char **argv)
     long rss_cpu_phase = proc_kb(b.pid, "VmHWM:");
 
     /* 3: throughput bursts (constant pose: the detector still works on every sample). */
-    printf("axybd benchmark (%s)\n", axybd);
+    if (bare)
+        printf("bare LCM subscriber (no work per message; drain, then sleep %d ms)\n",
+               batch_ms > 0 ? batch_ms : 0);
+    else if (batch_ms >= 0)
+        printf("axybd benchmark (%s, batch_ms = %d)\n", axybd, batch_ms);
+    else
+        printf("axybd benchmark (%s, batch_ms as configured by default)\n", axybd);
     printf("cpu: %.2f %% of one core at 1 kHz tracker + 1 kHz joints over %.1f s "
            "(%d pairs, %d calibrations)\n",
            cpu_pct, t1 - t0, b.status_pairs, b.calibrations);
-    for (int i = 0; i < nth; i++)
-        printf("cpu: thread %d (%s): %.2f %%\n", i, i == 0 ? "main loop" : "LCM receive",
-               100 * (th1[i] - th0[i]) / (t1 - t0));
+    double th_sum = 0;
+    for (int i = 0; i < nth; i++) {
+        printf("cpu: thread %d (%s): %.2f %% (schedstat)\n", i,
+               i == 0 ? "main loop" : "LCM receive", 100 * (th1[i] - th0[i]) / (t1 - t0));
+        th_sum += th1[i] - th0[i];
+    }
+    printf("cpu: all threads %.2f %% (schedstat)\n", 100 * th_sum / (t1 - t0));
+    if (bare) {
+        kill(b.pid, SIGTERM);
+        waitpid(b.pid, NULL, 0);
+        lcm_destroy(b.lcm);
+        return 0;
+    }
     if (b.n_lat > 0) {
         qsort(b.lat, (size_t)b.n_lat, sizeof b.lat[0], cmp_double);
         printf("latency station end -> calibration received: median %.2f ms, max %.2f ms over %d "
@@ -311,7 +391,7 @@ int main(int argc, char **argv)
     }
     const double rates[] = {2000, 10000, 20000, 50000, 100000};
     double best = 0;
-    for (size_t r = 0; r < sizeof rates / sizeof rates[0]; r++) {
+    for (size_t r = 0; r < sizeof rates / sizeof rates[0] && !cpu_only; r++) {
         pump_until(&b, mono() + 1.2);
         double before = b.ingested;
         double q[6];
@@ -338,7 +418,8 @@ int main(int argc, char **argv)
         if (got >= 0.999 * sent)
             best = rates[r];
     }
-    printf("throughput: highest rate ingested without drops: %.0f msg/s\n", best);
+    if (!cpu_only)
+        printf("throughput: highest rate ingested without drops: %.0f msg/s\n", best);
     long hwm = proc_kb(b.pid, "VmHWM:");
     printf("peak RSS (VmHWM): %.1f MB (after the 1 kHz phase %.1f MB)\n", hwm / 1024.0,
            rss_cpu_phase / 1024.0);
