@@ -268,6 +268,8 @@ static void handle_key(parser *p, const char *s, const char *k, const char *v)
             parse_channel(p, k, v, c->calibration_channel);
         else if (strcmp(k, "status_channel") == 0)
             parse_channel(p, k, v, c->status_channel);
+        else if (strcmp(k, "batch_ms") == 0)
+            parse_double(p, k, v, 0.0, 50.0, &c->batch_ms);
         else
             goto unknown;
     } else if (strcmp(s, "tracker") == 0) {
@@ -405,6 +407,7 @@ void config_default(config *cfg)
     memset(cfg, 0, sizeof *cfg);
     strcpy(cfg->calibration_channel, "AXYB_CALIBRATION");
     strcpy(cfg->status_channel, "AXYB_STATUS");
+    cfg->batch_ms = 4.0;
     strcpy(cfg->tracker.source, "lcm");
     strcpy(cfg->tracker.channel, "AXYB_TRACKER");
     strcpy(cfg->joints.source, "lcm");

@@ -46,6 +46,7 @@ typedef struct config {
     char lcm_url[CONFIG_STR]; /* empty = NULL = LCM's default / $LCM_DEFAULT_URL */
     char calibration_channel[64];
     char status_channel[64];
+    double batch_ms; /* pause between LCM drains while messages keep coming (0 = none) */
 
     config_input tracker;
     config_input joints;

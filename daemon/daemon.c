@@ -39,6 +39,10 @@ typedef struct axybd {
 
     lcm_t *lcm;
     int lcm_fd;
+    int lcm_watched;            /* lcm_fd is in the epoll set (not during a batching pause) */
+    int64_t lcm_resume;         /* end of the batching pause (CLOCK_MONOTONIC us) */
+    int64_t armed;              /* the timerfd's deadline as last set; -2 = unknown (it fired) */
+    int64_t now_mono, now_real; /* the current loop pass's clocks, for every sample it handles */
     lcm_subscription_t *cmd_sub;
     inputs *in;
     int drv_fds[2];
@@ -253,22 +257,37 @@ static void drain_station(axybd *d)
     }
 }
 
+/* Samples use the loop pass's clocks (taken once per pass, and again after a solve) rather than
+ * two clock reads per message: within a pass they differ by microseconds, far below the
+ * age and max_future resolutions they feed. */
+static void refresh_clocks(axybd *d)
+{
+    d->now_mono = loop_mono_us();
+    d->now_real = loop_real_us();
+}
+
 static void on_tracker(void *user, const tracker_sample *s)
 {
     axybd *d = user;
     d->tracker_count++;
-    d->tracker_last_mono = loop_mono_us();
-    station_add_tracker(d->st, s, loop_real_us());
-    drain_station(d);
+    d->tracker_last_mono = d->now_mono;
+    station_add_tracker(d->st, s, d->now_real);
+    if (station_has_event(d->st)) {
+        drain_station(d);
+        refresh_clocks(d);
+    }
 }
 
 static void on_joints(void *user, const joint_sample *s)
 {
     axybd *d = user;
     d->joints_count++;
-    d->joints_last_mono = loop_mono_us();
-    station_add_joints(d->st, s, loop_real_us());
-    drain_station(d);
+    d->joints_last_mono = d->now_mono;
+    station_add_joints(d->st, s, d->now_real);
+    if (station_has_event(d->st)) {
+        drain_station(d);
+        refresh_clocks(d);
+    }
 }
 
 static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
@@ -288,6 +307,7 @@ static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *us
         logf_("command: capture");
         station_capture(d->st);
         drain_station(d);
+        refresh_clocks(d);
         break;
     case AXYB_COMMAND_T_SOLVE:
         logf_("command: solve");
@@ -333,9 +353,10 @@ static void teardown_io(axybd *d)
     if (d->cmd_sub)
         lcm_unsubscribe(d->lcm, d->cmd_sub);
     d->cmd_sub = NULL;
-    if (d->lcm_fd >= 0)
+    if (d->lcm_fd >= 0 && d->lcm_watched)
         loop_unwatch(d->lp, d->lcm_fd);
     d->lcm_fd = -1;
+    d->lcm_watched = 0;
     if (d->lcm)
         lcm_destroy(d->lcm);
     d->lcm = NULL;
@@ -383,6 +404,7 @@ static int setup_io(axybd *d)
         set_error(d, "lcm: no descriptor to poll");
         return -1;
     }
+    d->lcm_watched = 1;
     d->lcm_errors = 0;
     logf_("inputs: tracker %s%s%s, joints %s%s%s; commands %s", d->cfg.tracker.source,
           strcmp(d->cfg.tracker.source, "lcm") == 0 ? " " : "",
@@ -483,13 +505,23 @@ static void reload(axybd *d)
                 logf_("reload: [state] directory change takes effect at the next start");
             snprintf(nc->state_directory, sizeof nc->state_directory, "%s", d->cfg.state_directory);
             teardown_io(d);
+            int old_joints = d->cfg.model.joints;
             d->cfg = *nc;
-            station_params sp;
+            /* The station in progress (its samples, a still period, a window waiting for the
+             * tracker) survives a reload that leaves the station thresholds and the robot's
+             * joint count alone; otherwise it is judged by other rules or other joints, and
+             * starts afresh. */
+            station_params sp, old;
             station_params_of(&d->cfg, &sp);
-            station *ns = station_create(&sp);
-            if (ns != NULL) {
-                station_destroy(d->st);
-                d->st = ns;
+            station_get_params(d->st, &old);
+            if (!station_params_equal(&sp, &old) || old_joints != d->cfg.model.joints) {
+                station *ns = station_create(&sp);
+                if (ns != NULL) {
+                    station_destroy(d->st);
+                    d->st = ns;
+                    logf_("reload: station thresholds or joint count changed: the station in "
+                          "progress starts afresh");
+                }
             }
             store_set_max(d->store, d->cfg.max_pairs);
             d->last_error[0] = '\0';
@@ -520,12 +552,15 @@ static void reload(axybd *d)
 
 /* ---- the loop ------------------------------------------------------------------------- */
 
-static void handle_lcm(axybd *d)
+/* Handles what LCM has queued (at most LCM_DRAIN_MAX messages); returns how many. */
+static int handle_lcm(axybd *d)
 {
-    for (int i = 0; i < LCM_DRAIN_MAX; i++) {
+    int n = 0;
+    while (n < LCM_DRAIN_MAX && d->running) {
         int r = lcm_handle_timeout(d->lcm, 0);
         if (r > 0) {
             d->lcm_errors = 0;
+            n++;
             continue;
         }
         if (r < 0 && d->replay) {
@@ -537,6 +572,37 @@ static void handle_lcm(axybd *d)
             set_error(d, "lcm_handle keeps failing: the loop is unhealthy");
         break;
     }
+    return n;
+}
+
+/* Drains LCM, then decides whether to keep watching its descriptor.
+ *
+ * LCM's udpm receive thread writes one byte to the notify pipe when its queue turns non-empty,
+ * so at 1 kHz + 1 kHz the loop would wake for nearly every message, and each wake-up (two
+ * context switches, epoll_wait, the timer) costs more than handling the message. After a drain
+ * that found messages, the descriptor is therefore left out of the epoll set for [lcm] batch_ms
+ * and the timer drains again at its end: the messages of that interval are handled in one pass.
+ * Pairing is by utime, so the outcome is the same; only the handling is up to batch_ms later.
+ * A drain that finds nothing re-arms the descriptor, so after a quiet spell the first message
+ * is handled at once; a drain that hit LCM_DRAIN_MAX re-arms it too (the pipe is still
+ * readable: the loop comes straight back). LCM's queue holds LCM_QUEUE messages per channel,
+ * 2.5 s at 2 kHz - far more than any batch. The file provider (replay) is never paused. */
+static void drain_lcm(axybd *d)
+{
+    int n = handle_lcm(d);
+    int64_t batch_us = (int64_t)llround(d->cfg.batch_ms * 1000.0);
+    if (d->lcm == NULL || d->lcm_fd < 0)
+        return;
+    if (batch_us > 0 && !d->replay && n > 0 && n < LCM_DRAIN_MAX) {
+        if (d->lcm_watched && loop_unwatch(d->lp, d->lcm_fd) == 0)
+            d->lcm_watched = 0;
+        d->lcm_resume = loop_mono_us() + batch_us;
+    } else if (!d->lcm_watched) {
+        if (loop_watch(d->lp, d->lcm_fd) == 0)
+            d->lcm_watched = 1;
+        else
+            set_error(d, "lcm: cannot watch its descriptor: %s", strerror(errno));
+    }
 }
 
 static void arm_timer(axybd *d)
@@ -547,7 +613,12 @@ static void arm_timer(axybd *d)
     int64_t dl = inputs_next_deadline(d->in);
     if (dl >= 0 && dl < t)
         t = dl;
+    if (!d->lcm_watched && d->lcm_fd >= 0 && d->lcm_resume < t)
+        t = d->lcm_resume;
+    if (t == d->armed)
+        return; /* unchanged and not yet expired: no timerfd_settime */
     loop_arm(d->lp, t);
+    d->armed = t;
 }
 
 static void stall(axybd *d)
@@ -574,7 +645,8 @@ static void run_loop(axybd *d)
             d->exit_code = 1;
             break;
         }
-        int64_t now = loop_mono_us();
+        refresh_clocks(d);
+        int64_t now = d->now_mono;
         for (int i = 0; i < n && d->running; i++) {
             if (ev[i].kind == LOOP_SIGNAL) {
                 if (ev[i].signo == SIGTERM || ev[i].signo == SIGINT) {
@@ -586,13 +658,17 @@ static void run_loop(axybd *d)
                     stall(d);
                 }
             } else if (ev[i].kind == LOOP_TIMER) {
+                d->armed = -2; /* expired and read: the next arm_timer must set it again */
                 inputs_on_timer(d->in, now);
             } else if (ev[i].fd == d->lcm_fd) {
-                handle_lcm(d);
+                if (d->lcm_watched)
+                    drain_lcm(d);
             } else {
                 inputs_on_readable(d->in, ev[i].fd, now);
             }
         }
+        if (d->running && !d->lcm_watched && d->lcm_fd >= 0 && loop_mono_us() >= d->lcm_resume)
+            drain_lcm(d); /* the batching pause is over */
         now = loop_mono_us();
         if (now >= d->status_next) {
             publish_status(d, now);
@@ -619,6 +695,7 @@ int daemon_run(const char *config_path)
     }
     int rc = 1;
     d->lcm_fd = d->drv_fds[0] = d->drv_fds[1] = -1;
+    d->armed = -2;
     snprintf(d->config_path, sizeof d->config_path, "%s", config_path);
     if (config_load(config_path, &d->cfg, errs) != 0) {
         print_config_errors(config_path, errs);

@@ -127,9 +127,12 @@ static void deliver_joints(input *ip, const joint_sample *s, const char *where)
     in->cb.joints(in->cb.user, s);
 }
 
+/* Per message, so no snprintf: a bounded copy, truncated like it. */
 static void copy_id(char *dst, const char *src)
 {
-    snprintf(dst, SAMPLE_ID_LEN, "%s", src ? src : "");
+    size_t n = src ? strnlen(src, SAMPLE_ID_LEN - 1) : 0;
+    memcpy(dst, src ? src : "", n);
+    dst[n] = '\0';
 }
 
 /* Raw subscriptions: the generated typed handlers print and swallow decode errors, which would

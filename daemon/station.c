@@ -9,6 +9,10 @@
 /* Ring capacity per stream: at 1 kHz it holds 8 s, well over settle_s + max_latency_s. */
 #define RING   8192
 #define EVENTS 8
+/* A still period at least this fraction of settle_s long is a robot that has (nearly) stopped;
+ * shorter ones are the motion between stations (at 1 kHz a moving robot starts a new still
+ * period nearly every sample). */
+#define CREEP_MIN 0.1
 
 typedef struct jrec {
     int64_t utime;
@@ -43,6 +47,12 @@ struct station {
     int64_t try_start;   /* start of the next window to judge in this still period */
     station_reject fail; /* last failed window of this still period */
     char fail_msg[160];
+
+    /* Creep: consecutive still periods that each lasted at least CREEP_MIN of settle_s but
+     * ended (a joint drifted past joint_still) before any window could be judged. */
+    int creep_active;
+    int64_t creep_start, creep_end; /* first still sample, last still sample */
+    int64_t creep_longest;          /* the longest of its still periods */
 
     /* A complete still window waiting for the tracker stream to reach its end. It outlives its
      * still period: the joints may well move on before a lagging tracker stream arrives. */
@@ -90,6 +100,20 @@ station *station_create(const station_params *params)
     return s;
 }
 
+void station_get_params(const station *s, station_params *out)
+{
+    *out = s->prm;
+}
+
+int station_params_equal(const station_params *a, const station_params *b)
+{
+    return a->settle_s == b->settle_s && a->joint_still_rad == b->joint_still_rad &&
+           a->spread_pos == b->spread_pos && a->spread_rot_rad == b->spread_rot_rad &&
+           a->min_samples == b->min_samples && a->max_dropout == b->max_dropout &&
+           a->max_latency_s == b->max_latency_s && a->max_future_s == b->max_future_s &&
+           a->auto_detect == b->auto_detect;
+}
+
 void station_destroy(station *s)
 {
     if (s == NULL)
@@ -125,6 +149,11 @@ static void push_event(station *s, const station_event *ev)
     }
     s->events[(s->ev_head + s->ev_count) % EVENTS] = *ev;
     s->ev_count++;
+}
+
+int station_has_event(const station *s)
+{
+    return s->ev_count > 0;
 }
 
 int station_next_event(station *s, station_event *out)
@@ -304,11 +333,49 @@ static void push_rejection(station *s, station_reject reason, const char *msg)
     push_event(s, &ev);
 }
 
+/* Ends a creep episode; one that lasted a whole settle_s is a station the robot never stood
+ * still for: rejected once as "robot moved". */
+static void creep_close(station *s)
+{
+    if (s->creep_active && s->creep_end - s->creep_start >= us(s->prm.settle_s)) {
+        char msg[160];
+        snprintf(msg, sizeof msg,
+                 "robot moved: joints crept for %.2f s, still for at most %.2f s at a time "
+                 "(settle_time %.2f s, joint_still %.4f deg)",
+                 (s->creep_end - s->creep_start) / 1e6, s->creep_longest / 1e6, s->prm.settle_s,
+                 s->prm.joint_still_rad * 180 / M_PI);
+        push_rejection(s, STATION_REJECT_MOVING, msg);
+    }
+    s->creep_active = 0;
+}
+
 /* The still period ends (the joints moved, or their stream had a gap). A period whose windows
  * all failed is rejected once, with the last reason; a window still waiting for the tracker is
- * judged when the tracker catches up. */
-static void still_end(station *s, int64_t last_still)
+ * judged when the tracker catches up. A period too short for any window joins the creep
+ * episode when it lasted CREEP_MIN of settle_s, and ends it otherwise (or after a gap); a
+ * period that had a window judged stands for the station itself, so the creep before it (the
+ * robot coming to rest) is not counted. */
+static void still_end(station *s, int64_t last_still, int gap)
 {
+    int judged = s->captured || s->fail != STATION_REJECT_NONE ||
+                 (s->pending && s->pend_period == s->period);
+    int64_t len = last_still - s->cand_start;
+    if (judged || len >= us(s->prm.settle_s) || !s->prm.auto_detect) {
+        s->creep_active = 0; /* still long enough: not a creep (capture mode: not judged here) */
+    } else if (len >= (int64_t)llround(CREEP_MIN * us(s->prm.settle_s))) {
+        if (!s->creep_active) {
+            s->creep_active = 1;
+            s->creep_start = s->cand_start;
+            s->creep_longest = 0;
+        }
+        s->creep_end = last_still;
+        if (len > s->creep_longest)
+            s->creep_longest = len;
+        if (gap)
+            creep_close(s);
+    } else {
+        creep_close(s);
+    }
     if (s->pending && s->pend_period == s->period)
         s->pend_still_end = last_still;
     else if (!s->captured && s->fail != STATION_REJECT_NONE)
@@ -403,7 +470,8 @@ int station_add_joints(station *s, const joint_sample *j, int64_t now_us)
 
     /* A gap of half the settle time in the joint stream ends a still period: nobody saw what the
      * robot did meanwhile. */
-    int moved = !s->cand_active || j->utime - prev > us(s->prm.settle_s) / 2;
+    int gap = s->cand_active && j->utime - prev > us(s->prm.settle_s) / 2;
+    int moved = !s->cand_active || gap;
     for (int k = 0; k < s->num_joints && !moved; k++) {
         double lo = fmin(s->cand_min[k], r->q[k]), hi = fmax(s->cand_max[k], r->q[k]);
         if (hi - lo > s->prm.joint_still_rad)
@@ -413,7 +481,7 @@ int station_add_joints(station *s, const joint_sample *j, int64_t now_us)
     }
     if (moved) {
         if (s->cand_active)
-            still_end(s, prev);
+            still_end(s, prev, gap);
         still_begin(s, r);
     }
     evaluate(s);

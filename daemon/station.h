@@ -84,6 +84,9 @@ typedef struct station station;
 
 /* NULL when out of memory. */
 station *station_create(const station_params *params);
+void station_get_params(const station *s, station_params *out);
+/* 1 when a and b hold the same thresholds (field by field). */
+int station_params_equal(const station_params *a, const station_params *b);
 void station_destroy(station *s);
 
 /* The samples of each stream in increasing utime; now_us is the host clock (CLOCK_REALTIME).
@@ -97,6 +100,8 @@ void station_capture(station *s);
 
 /* Pops the next queued event; 1 when one was returned, 0 when the queue is empty. */
 int station_next_event(station *s, station_event *out);
+/* 1 when station_next_event has an event to give. */
+int station_has_event(const station *s);
 
 void station_get_stats(const station *s, station_stats *out);
 

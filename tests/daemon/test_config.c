@@ -33,6 +33,17 @@ static void expect_error(int line, const char *needle)
     fail_msg("no error at line %d containing '%s'", line, needle);
 }
 
+static void test_batch_ms_range(void **state)
+{
+    (void)state;
+    assert_int_equal(parse("[lcm]\nbatch_ms = 0\n"), 0); /* 0: no batching */
+    assert_near(cfg.batch_ms, 0, 0);
+    assert_int_equal(parse("[lcm]\nbatch_ms = 51\n"), -1);
+    expect_error(2, "batch_ms: 51 is out of range [0, 50]");
+    assert_int_equal(parse("[lcm]\n\nbatch_ms = -1\n"), -1);
+    expect_error(3, "out of range");
+}
+
 static void test_defaults_and_shipped_file(void **state)
 {
     (void)state;
@@ -61,6 +72,8 @@ static void test_defaults_and_shipped_file(void **state)
     assert_near(shipped.max_dropout, def.max_dropout, 0);
     assert_near(shipped.max_latency, def.max_latency, 0);
     assert_near(shipped.max_future, def.max_future, 0);
+    assert_near(shipped.batch_ms, def.batch_ms, 0);
+    assert_true(def.batch_ms > 0 && def.batch_ms <= 5); /* the latency budget is 10 ms */
     assert_int_equal(shipped.min_pairs, def.min_pairs);
     assert_int_equal(shipped.max_pairs, def.max_pairs);
     assert_int_equal(shipped.robust, def.robust);
@@ -76,6 +89,7 @@ static void test_all_keys(void **state)
                        "url = udpm://239.255.76.67:7801?ttl=0\n"
                        "calibration_channel = CAL\n"
                        "status_channel = ST\n"
+                       "batch_ms = 2.5\n"
                        "[tracker]\n"
                        "source = lcm\n"
                        "channel = TR\n"
@@ -111,6 +125,7 @@ static void test_all_keys(void **state)
     assert_string_equal(cfg.lcm_url, "udpm://239.255.76.67:7801?ttl=0");
     assert_string_equal(cfg.calibration_channel, "CAL");
     assert_string_equal(cfg.status_channel, "ST");
+    assert_near(cfg.batch_ms, 2.5, 0);
     assert_string_equal(cfg.tracker.channel, "TR");
     assert_string_equal(cfg.tracker.id, "tool1");
     assert_string_equal(cfg.joints.channel, "JS");
@@ -296,6 +311,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_defaults_and_shipped_file),
+        cmocka_unit_test(test_batch_ms_range),
         cmocka_unit_test(test_all_keys),
         cmocka_unit_test(test_errors_with_lines),
         cmocka_unit_test(test_syntax_errors_each_line),

@@ -1,6 +1,7 @@
 /* kill -9 during collection, then restart: every pair collected before is still there, the
  * calibration is republished, and collection goes on. Real axybd, real LCM on loopback. Also
- * the command channel (enabled here): drop a pair, capture, save; and SIGHUP keeps the pairs. */
+ * the command channel (enabled here): drop a pair, capture, save; and SIGHUP keeps the pairs,
+ * and the station in progress unless its thresholds changed. */
 #include <math.h>
 #include <setjmp.h>
 #include <signal.h>
@@ -160,11 +161,67 @@ static void test_capture_command_mode(void **state)
     h_cleanup(&h);
 }
 
+/* Pumps LCM until the daemon's log contains needle (0), or timeout_ms passes (-1). */
+static int wait_log(harness *h, const char *needle, int timeout_ms)
+{
+    for (int waited = 0; waited < timeout_ms; waited += 50) {
+        FILE *f = fopen(h->log, "r");
+        if (f != NULL) {
+            static char buf[1 << 16];
+            size_t n = fread(buf, 1, sizeof buf - 1, f);
+            fclose(f);
+            buf[n] = '\0';
+            if (strstr(buf, needle) != NULL)
+                return 0;
+        }
+        h_pump(h, 50);
+    }
+    return -1;
+}
+
+static void test_sighup_keeps_station_in_progress(void **state)
+{
+    (void)state;
+    harness h;
+    h_init(&h, PORT + 2, NULL); /* settle_time 0.3 */
+    h_spawn(&h, NULL);
+    assert_int_equal(h_wait_status(&h, 5000), 0);
+
+    /* 0.2 s still at station 0, SIGHUP with the same file, 0.2 s more: the still period spans
+     * the reload and gives its pair (a fresh station would see only 0.2 s < settle_time). */
+    h_station(&h, 0, 0.2, 0, 200);
+    h_pump(&h, 200);
+    kill(h.pid, SIGHUP);
+    assert_int_equal(wait_log(&h, "applied", 3000), 0);
+    h_station(&h, 0, 0.2, 0.2, 200);
+    assert_int_equal(h_wait_pairs(&h, 1, 3000), 0);
+    assert_int_equal(h.status->stations_rejected, 0);
+
+    /* A reload that changes a station threshold starts the station afresh, and says so. */
+    FILE *f = fopen(h.conf, "a");
+    assert_non_null(f);
+    fprintf(f, "[station]\njoint_still_deg = 0.02\n"); /* a second [station] header */
+    fclose(f);
+    h_station(&h, 1, 0.2, 0, 200);
+    h_pump(&h, 200);
+    kill(h.pid, SIGHUP);
+    assert_int_equal(wait_log(&h, "starts afresh", 3000), 0);
+    h_station(&h, 1, 0.2, 0.2, 200);
+    h_pump(&h, 500);
+    assert_int_equal(h_wait_status(&h, 3000), 0);
+    assert_int_equal(h.status->pairs, 1);
+
+    int st = h_stop(&h, SIGTERM);
+    assert_true(WIFEXITED(st) && WEXITSTATUS(st) == 0);
+    h_cleanup(&h);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_kill9_restart_keeps_pairs),
         cmocka_unit_test(test_capture_command_mode),
+        cmocka_unit_test(test_sighup_keeps_station_in_progress),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -76,6 +76,9 @@ typedef struct scene {
     int drift_station;
     int hidden_station;  /* tracker not visible during this station */
     double hidden_until; /* ... or only for this many seconds from its start */
+    int creep_station;   /* the joints creep during this station ... */
+    double creep;        /* ... at this rate (rad/s, every joint); the tracker follows */
+    double creep_until;  /* ... only for this many seconds from its start (0: all of it) */
 } scene;
 
 static void station_q(int k, double q[NJ])
@@ -99,6 +102,9 @@ static void joints_at(const scene *s, double t, double q[NJ], int *station)
     station_q(k + 1, b);
     if (u < s->dwell) {
         memcpy(q, a, sizeof a);
+        if (k == s->creep_station)
+            for (int j = 0; j < NJ; j++)
+                q[j] += s->creep * (s->creep_until > 0 ? fmin(u, s->creep_until) : u);
         *station = k;
     } else {
         double f = (u - s->dwell) / s->move;
@@ -134,6 +140,8 @@ static void tracker_at(const scene *s, double t, tracker_sample *ts)
     double u = t - kk * period(s);
     int k = u < s->dwell ? kk : -1;
     double x = k >= 0 ? kk : kk + (u - s->dwell) / s->move;
+    if (k >= 0 && k == s->creep_station)
+        x += 100 * s->creep * (s->creep_until > 0 ? fmin(u, s->creep_until) : u); /* tool too */
     double p[3], r[4];
     true_pose_at(x, p, r);
     if (k >= 0 && k == s->drift_station)
@@ -205,6 +213,7 @@ static scene base_scene(void)
     s.rot_noise = 0.0002;
     s.drift_station = -1;
     s.hidden_station = -1;
+    s.creep_station = -1;
     return s;
 }
 
@@ -322,6 +331,92 @@ static void test_tracker_moved_rejected(void **state)
     station_stats ss;
     station_get_stats(st, &ss);
     assert_int_equal(ss.rejected_moved, 1);
+    station_destroy(st);
+}
+
+static void test_creeping_robot_rejected(void **state)
+{
+    (void)state;
+    /* Station 1: the joints creep at 0.1 deg/s for 2 s. joint_still (0.01 deg) is passed every
+     * 0.1 s, so no still period reaches settle_s (0.5 s) and no window is ever judged - yet the
+     * robot dwelt there. One rejection, "robot moved", when it moves on; stations 0 and 2 give
+     * their pairs. (The motion between stations, a new still period nearly every sample, is no
+     * creep.) */
+    station_params p = params();
+    station *st = station_create(&p);
+    scene s = base_scene();
+    s.dwell = 2.0;
+    s.creep_station = 1;
+    s.creep = 0.1 * M_PI / 180;
+    collected c = {0};
+    run_in_order(st, &s, 3 * period(&s), 250, 200, &c);
+    assert_int_equal(c.n, 3);
+    assert_int_equal(c.ev[0].kind, STATION_EVENT_PAIR);
+    assert_int_equal(c.ev[1].kind, STATION_EVENT_REJECTED);
+    assert_int_equal(c.ev[1].reason, STATION_REJECT_MOVING);
+    assert_non_null(strstr(c.ev[1].message, "robot moved: joints crept"));
+    assert_int_equal(c.ev[2].kind, STATION_EVENT_PAIR);
+    station_stats ss;
+    station_get_stats(st, &ss);
+    assert_int_equal(ss.pairs, 2);
+    assert_int_equal(ss.rejected, 1);
+    assert_int_equal(ss.rejected_moving, 1);
+    assert_non_null(strstr(ss.last_rejection, "robot moved"));
+    station_destroy(st);
+}
+
+static void test_creep_below_still_threshold_rejected(void **state)
+{
+    (void)state;
+    /* Station 1: the joints creep at 0.004 deg/s for 3 s, slowly enough that a still period
+     * lasts 2.5 s and windows are judged, while the tool drifts 5 mm/s (2.5 mm per window), so
+     * every window fails "tracker moved". Counted with that reason, no pair. */
+    station_params p = params();
+    station *st = station_create(&p);
+    scene s = base_scene();
+    s.dwell = 3.0;
+    s.creep_station = 1;
+    s.creep = 0.004 * M_PI / 180;
+    s.drift_station = 1;
+    s.drift = 5.0;
+    station_destroy(st);
+    st = station_create(&p);
+    collected c = {0};
+    run_in_order(st, &s, 3 * period(&s), 250, 200, &c);
+    assert_int_equal(c.ev[0].kind, STATION_EVENT_PAIR);
+    assert_int_equal(c.ev[c.n - 1].kind, STATION_EVENT_PAIR);
+    station_stats ss;
+    station_get_stats(st, &ss);
+    assert_int_equal(ss.pairs, 2);
+    assert_true(ss.rejected >= 1);
+    assert_int_equal(ss.rejected, ss.rejected_moved);
+    for (int i = 1; i < c.n - 1; i++) {
+        assert_int_equal(c.ev[i].kind, STATION_EVENT_REJECTED);
+        assert_non_null(strstr(c.ev[i].message, "tracker moved"));
+    }
+    station_destroy(st);
+}
+
+static void test_creep_then_stop_counts_only_the_pair(void **state)
+{
+    (void)state;
+    /* Station 1 creeps (0.1 deg/s) for its first 1.5 s, then stands still for 1.5 s: the robot
+     * came to rest slowly; the pair stands for the station and the creep is not a rejection. */
+    station_params p = params();
+    station *st = station_create(&p);
+    scene s = base_scene();
+    s.dwell = 3.0;
+    s.creep_station = 1;
+    s.creep = 0.1 * M_PI / 180;
+    s.creep_until = 1.5;
+    collected c = {0};
+    run_in_order(st, &s, 3 * period(&s), 250, 200, &c);
+    assert_int_equal(c.n, 3);
+    for (int i = 0; i < 3; i++)
+        assert_int_equal(c.ev[i].kind, STATION_EVENT_PAIR);
+    /* Its window starts with the still period that ends the creep: at most one creep period
+     * (0.1 s) before the stop. */
+    assert_true(c.ev[1].pair.t_start >= T0 + (int64_t)((period(&s) + 1.4) * 1e6) - 5000);
     station_destroy(st);
 }
 
@@ -586,6 +681,9 @@ int main(void)
         cmocka_unit_test(test_hidden_tracker_rejected),
         cmocka_unit_test(test_brief_occlusion_retried),
         cmocka_unit_test(test_tracker_moved_rejected),
+        cmocka_unit_test(test_creeping_robot_rejected),
+        cmocka_unit_test(test_creep_below_still_threshold_rejected),
+        cmocka_unit_test(test_creep_then_stop_counts_only_the_pair),
         cmocka_unit_test(test_tracker_silent_rejected_after_latency),
         cmocka_unit_test(test_out_of_order_arrival),
         cmocka_unit_test(test_bad_timestamps_dropped),
