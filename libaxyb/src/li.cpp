@@ -108,7 +108,7 @@ axyb_status solve_li(const axyb_pair *pairs, std::size_t m, LinearOut *out, axyb
         Vec24 u = Vec24::Ones(), v = Vec24::Ones();
         for (int k = 0; k < 24; ++k)
             v[k] += 0.01 * k; // not orthogonal to an extreme eigenvector of this structure
-        for (int it = 0; it < 12; ++it) {
+        for (int it = 0; it < 8; ++it) {
             u = (N * u).normalized();
             v = llt.solve(v).normalized();
         }

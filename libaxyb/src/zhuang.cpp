@@ -114,17 +114,6 @@ inline void g_row(const Quat &ap, const Quat &b, Eigen::Matrix<double, 3, 6> *G,
     *c = bv - (b0 * (1.0 / a0)) * a;
 }
 
-// N += G^T G on the lower triangle only (N is symmetric; the eigensolver reads the lower part,
-// and the caller mirrors it), h += G^T c: 21 + 6 dot products of length 3 instead of 36 + 6.
-inline void accumulate(const Eigen::Matrix<double, 3, 6> &G, const Vec3 &c, Mat6 *N, Vec6 *h)
-{
-    for (int k = 0; k < 6; ++k) {
-        for (int r = k; r < 6; ++r)
-            (*N)(r, k) += G.col(r).dot(G.col(k));
-        (*h)[k] += G.col(k).dot(c);
-    }
-}
-
 // The sums of the first pass of core(): N = sum G_i^T G_i (lower triangle, 21 entries, column by
 // column), h = sum G_i^T c_i, |C|^2 and the sums of (17). One kernel for one pair (T = double)
 // and for two pairs in the lanes of an Eigen::Array2d (T = Array2d): the lanes halve the
@@ -216,33 +205,36 @@ Core core(const Data &d, const Quat &w, const Quat &v, bool refine, bool early)
     // The sum of (17) is linear in (x, y0, y): sum a0 (a.x + b0 y0 - b.y) = sa.x + sb0 y0 - sb.y
     // with sa = sum a0 a, sb0 = sum a0 b0, sb = sum a0 b, so it rides along in this pass.
     // Frame-changed quaternions, laid out component by component so that pairs 2k and 2k+1
-    // sit in the two lanes of one load.
-    const std::size_t n = d.idx.size();
-    std::vector<double> soa(8 * n);
-    double *q[8];
-    for (int k = 0; k < 8; ++k)
-        q[k] = soa.data() + k * n;
-    for (std::size_t k = 0; k < n; ++k) {
-        const int i = d.idx[k];
-        const Quat ap = ident ? d.a[i] : w * d.a[i];
-        const Quat bp = vident ? d.b[i] : d.b[i] * v;
-        out.min_a0 = std::min(out.min_a0, std::fabs(ap.w()));
-        q[0][k] = ap.w(), q[1][k] = ap.x(), q[2][k] = ap.y(), q[3][k] = ap.z();
-        q[4][k] = bp.w(), q[5][k] = bp.x(), q[6][k] = bp.y(), q[7][k] = bp.z();
-    }
+    // sit in the two lanes of one load; in blocks of 64 pairs on the stack (a heap buffer the
+    // size of the data would be one more allocation per solve, and with it page faults when the
+    // allocator returns the memory in between).
     using L2 = Eigen::Array2d;
     using M2 = Eigen::Map<const L2>;
+    constexpr std::size_t kBlock = 64;
+    const std::size_t n = d.idx.size();
     Sums<L2> s2;
     sums_zero(&s2);
-    std::size_t k = 0;
-    for (; k + 1 < n; k += 2)
-        sums_add<L2>(M2(q[0] + k), M2(q[1] + k), M2(q[2] + k), M2(q[3] + k), M2(q[4] + k),
-                     M2(q[5] + k), M2(q[6] + k), M2(q[7] + k), &s2);
     Sums<double> s1;
     sums_zero(&s1);
-    if (k < n)
-        sums_add<double>(q[0][k], q[1][k], q[2][k], q[3][k], q[4][k], q[5][k], q[6][k], q[7][k],
-                         &s1);
+    for (std::size_t b0 = 0; b0 < n; b0 += kBlock) {
+        const std::size_t nb = std::min(kBlock, n - b0);
+        alignas(16) double q[8][kBlock];
+        for (std::size_t k = 0; k < nb; ++k) {
+            const int i = d.idx[b0 + k];
+            const Quat ap = ident ? d.a[i] : w * d.a[i];
+            const Quat bp = vident ? d.b[i] : d.b[i] * v;
+            out.min_a0 = std::min(out.min_a0, std::fabs(ap.w()));
+            q[0][k] = ap.w(), q[1][k] = ap.x(), q[2][k] = ap.y(), q[3][k] = ap.z();
+            q[4][k] = bp.w(), q[5][k] = bp.x(), q[6][k] = bp.y(), q[7][k] = bp.z();
+        }
+        std::size_t k = 0;
+        for (; k + 1 < nb; k += 2)
+            sums_add<L2>(M2(q[0] + k), M2(q[1] + k), M2(q[2] + k), M2(q[3] + k), M2(q[4] + k),
+                         M2(q[5] + k), M2(q[6] + k), M2(q[7] + k), &s2);
+        if (k < nb) // an odd last block
+            sums_add<double>(q[0][k], q[1][k], q[2][k], q[3][k], q[4][k], q[5][k], q[6][k], q[7][k],
+                             &s1);
+    }
     int e = 0;
     for (int c0 = 0; c0 < 6; ++c0) {
         for (int r0 = c0; r0 < 6; ++r0, ++e)
@@ -497,12 +489,14 @@ axyb_status solve_rot(const Data &d, bool refine, Solved *s, axyb_error *err)
 axyb_status solve_zhuang(const axyb_pair *pairs, std::size_t m, const Quat *qa, const Quat *qb_in,
                          LinearOut *out, axyb_error *err)
 {
-    std::vector<Quat> qa_signed(m), qb(m);
+    // a_i get their signs settled here, so they are a copy; b_i are used as given.
+    std::vector<Quat> qa_signed(m), qb_own(qb_in != nullptr ? 0 : m);
     for (std::size_t i = 0; i < m; ++i) {
         qa_signed[i] = qa != nullptr ? qa[i] : quat_from_rows(pairs[i].A.R);
-        qb[i] = qb_in != nullptr ? qb_in[i] : quat_from_rows(pairs[i].B.R);
+        if (qb_in == nullptr)
+            qb_own[i] = quat_from_rows(pairs[i].B.R);
     }
-    Data d{qa_signed.data(), qb.data(), {}};
+    Data d{qa_signed.data(), qb_in != nullptr ? qb_in : qb_own.data(), {}};
     Quat *const a = qa_signed.data(); // the signs of a_i are settled here (d.a reads them)
     // Signs, step 1: against pair 0.
     bool all = true;
@@ -519,12 +513,16 @@ axyb_status solve_zhuang(const axyb_pair *pairs, std::size_t m, const Quat *qa, 
     }
     // Step 2: a first estimate for the rest. The map L: q -> y o q o x* is orthogonal on R^4
     // and a_i = L b_i for the pairs signed so far, so L is the orthogonal Procrustes solution of
-    // sum a_i b_i^T over them (a 4x4 SVD; O(m) with 16 multiply-adds per pair). It needs those
-    // b_i to span R^4; otherwise Shah's sign-free estimate gives x, y and L.
+    // sum a_i b_i^T over them (a 4x4 SVD; up to 64 of them, evenly spaced, are plenty for an
+    // estimate whose only use is a sign). It needs those b_i to span R^4; otherwise Shah's
+    // sign-free estimate gives x, y and L.
     if (!all) {
         Eigen::Matrix4d C = Eigen::Matrix4d::Zero();
-        for (int i : d.idx)
+        const std::size_t nd = d.idx.size(), step = nd > 64 ? nd / 64 : 1;
+        for (std::size_t k = 0; k < nd; k += step) {
+            const int i = d.idx[k];
             C.noalias() += d.a[i].coeffs() * d.b[i].coeffs().transpose(); // (x, y, z, w) order
+        }
         const Eigen::JacobiSVD<Eigen::Matrix4d> svd(C, Eigen::ComputeFullU | Eigen::ComputeFullV);
         Eigen::Matrix4d L;
         if (svd.singularValues()[3] > 0.05 * svd.singularValues()[0]) {
