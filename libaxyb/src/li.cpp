@@ -33,45 +33,44 @@ axyb_status solve_li(const axyb_pair *pairs, std::size_t m, LinearOut *out, axyb
     using Mat9 = Eigen::Matrix<double, 9, 9>;
     using Mat24 = Eigen::Matrix<double, 24, 24>;
     using Vec24 = Eigen::Matrix<double, 24, 1>;
-    double ss = 0.0;
-    for (std::size_t i = 0; i < m; ++i)
-        for (int k = 0; k < 3; ++k)
-            ss += pairs[i].A.t[k] * pairs[i].A.t[k] + pairs[i].B.t[k] * pairs[i].B.t[k];
+    const Mat9 M = kronecker_sum(pairs, m);
+    // The other sums as rank-1 updates on the C structs' storage, where R and t of one transform
+    // are 12 consecutive doubles u = [vec_rows(R); t]: KB = sum u_A t_B^T and KA = sum u_A t_A^T
+    // (12 x 3 each, Eigen vectorises them), UA = sum u_A, and the 3-vector sums of B. Lengths
+    // are scaled afterwards (units of the RMS translation, see the top of the file).
+    using Vec12 = Eigen::Matrix<double, 12, 1>;
+    using Row3 = Eigen::Matrix<double, 1, 3>;
+    Eigen::Matrix<double, 12, 3> KB = Eigen::Matrix<double, 12, 3>::Zero(), KA = KB;
+    Vec12 UA = Vec12::Zero();
+    Mat3 TBB = Mat3::Zero();
+    Vec3 sumB = Vec3::Zero();
+    for (std::size_t i = 0; i < m; ++i) {
+        const Eigen::Map<const Vec12> uA(pairs[i].A.R);
+        const Eigen::Map<const Row3> tA(pairs[i].A.t), tB(pairs[i].B.t);
+        KB.noalias() += uA * tB;
+        KA.noalias() += uA * tA;
+        UA += uA;
+        TBB.noalias() += tB.transpose() * tB;
+        sumB += tB.transpose();
+    }
+    const double ss = KA.bottomRows<3>().trace() + TBB.trace(); // sum |t_A|^2 + |t_B|^2
     double scale = std::sqrt(ss / (2.0 * (double)m));
     if (!(scale > 0.0) || !std::isfinite(scale))
         scale = 1.0;
     const double inv = 1.0 / scale;
-
-    const Mat9 M = kronecker_sum(pairs, m);
-    // The other sums, in plain arrays (Eigen's 3-vector outer products are not inlined here and
-    // cost more than the arithmetic): S = sum R_A, TBB = sum t_B t_B^T, TBA = sum t_B t_A^T,
-    // TBRA block r = sum t_B[r] R_A, and the sums of t_B, t_A, R_A^T t_A; lengths scaled by inv.
-    double s9[9] = {0}, tbb[9] = {0}, tba[9] = {0}, tbra[27] = {0};
-    double sb[3] = {0, 0, 0}, sa[3] = {0, 0, 0}, srta[3] = {0, 0, 0};
-    for (std::size_t i = 0; i < m; ++i) {
-        const double *a = pairs[i].A.R;
-        const double ta[3] = {inv * pairs[i].A.t[0], inv * pairs[i].A.t[1], inv * pairs[i].A.t[2]};
-        const double tb[3] = {inv * pairs[i].B.t[0], inv * pairs[i].B.t[1], inv * pairs[i].B.t[2]};
-        for (int k = 0; k < 9; ++k)
-            s9[k] += a[k];
-        for (int r = 0; r < 3; ++r) {
-            sb[r] += tb[r];
-            sa[r] += ta[r];
-            srta[r] += a[r] * ta[0] + a[3 + r] * ta[1] + a[6 + r] * ta[2];
-            for (int c = 0; c < 3; ++c) {
-                tbb[3 * r + c] += tb[r] * tb[c];
-                tba[3 * r + c] += tb[r] * ta[c];
-            }
-            for (int k = 0; k < 9; ++k)
-                tbra[9 * r + k] += tb[r] * a[k];
-        }
-    }
-    const Mat3 S = Mat3RowCMap(s9), TBB = Mat3RowCMap(tbb), TBA = Mat3RowCMap(tba);
+    const Mat3 S = Mat3RowCMap(UA.data()); // sum R_A
+    // TBRA block r = sum t_B[r] R_A (R_A entries are rows 0-8 of KB, row-major)
     Eigen::Matrix<double, 9, 3> TBRA;
     for (int r = 0; r < 3; ++r)
-        TBRA.block<3, 3>(3 * r, 0) = Mat3RowCMap(tbra + 9 * r);
-    const Vec3 sumB(sb[0], sb[1], sb[2]), sumA(sa[0], sa[1], sa[2]),
-        sumRAtA(srta[0], srta[1], srta[2]);
+        for (int k = 0; k < 9; ++k)
+            TBRA(3 * r + k / 3, k % 3) = inv * KB(k, r);
+    const Mat3 TBA = inv * inv * KB.bottomRows<3>().transpose(); // sum t_B t_A^T
+    const Vec3 sumA = inv * UA.tail<3>();
+    Vec3 sumRAtA; // sum R_A^T t_A: (R_A^T t_A)_c = sum_r R_A(r, c) t_A[r]
+    for (int c = 0; c < 3; ++c)
+        sumRAtA[c] = inv * (KA(c, 0) + KA(3 + c, 1) + KA(6 + c, 2));
+    TBB *= inv * inv;
+    sumB *= inv;
     const double md = (double)m;
     Mat24 N = Mat24::Zero();
     N.block<9, 9>(0, 0) = md * Mat9::Identity();
