@@ -90,9 +90,18 @@ axyb_status check_rotation(const Mat3 &R, double tol, char *what, std::size_t n)
 
 // solve.cpp: translations from (32) given R_Y: least squares of [R_Ai, -I] [p_X; p_Y] = R_Y p_Bi
 // - p_Ai through the 6x6 normal equations (F^T F = [[mI, -S^T], [-S, mI]], S = sum R_Ai, see
-// solve.cpp), with one step of iterative refinement.
-void solve_positions(const axyb_pair *pairs, std::size_t m, const Mat3 &RX, const Mat3 &RY,
-                     Vec3 *pX, Vec3 *pY);
+// solve.cpp), with one step of iterative refinement when they are ill-conditioned. S: sum R_Ai
+// when already known (prepare_pairs), else NULL.
+void solve_positions(const axyb_pair *pairs, std::size_t m, const Mat3 &RY, const Mat3 *S, Vec3 *pX,
+                     Vec3 *pY);
+
+// check.cpp. The per-pair quantities that validation, the check and zhuang share, computed in
+// one pass over the pairs (at m = 1000 every pass over the pairs costs several microseconds).
+struct Prepared {
+    std::vector<Eigen::Quaterniond> qa; // quat_from_rotation(R_Ai), w >= 0
+    std::vector<Eigen::Quaterniond> qb; // quat_from_rotation(R_Bi), w >= 0
+    Mat3 S = Mat3::Zero();              // sum_i R_Ai
+};
 
 // One linear method: X, Y and the method's rotation-system singular values. The caller
 // (solve_linear) computes residuals. Return AXYB_OK or an error with err filled.
@@ -102,26 +111,22 @@ struct LinearOut {
     double min_abs_a0 = 0.0, abs_y0 = 0.0; // zhuang only
     unsigned warnings = 0;
 };
-// qa, qb (may be NULL): quat_from_rotation(R_Ai), (R_Bi) per pair, as prepare_pairs computed them.
-axyb_status solve_zhuang(const axyb_pair *pairs, std::size_t m, const Eigen::Quaterniond *qa,
-                         const Eigen::Quaterniond *qb, LinearOut *out, axyb_error *err);
-axyb_status solve_shah(const axyb_pair *pairs, std::size_t m, LinearOut *out, axyb_error *err);
-axyb_status solve_li(const axyb_pair *pairs, std::size_t m, LinearOut *out, axyb_error *err);
+// prep (may be NULL): the quaternions and sum R_A of prepare_pairs, reused.
+axyb_status solve_zhuang(const axyb_pair *pairs, std::size_t m, const Prepared *prep,
+                         LinearOut *out, axyb_error *err);
+axyb_status solve_shah(const axyb_pair *pairs, std::size_t m, const Prepared *prep, LinearOut *out,
+                       axyb_error *err);
+axyb_status solve_li(const axyb_pair *pairs, std::size_t m, const Prepared *prep, LinearOut *out,
+                     axyb_error *err);
+// shah.cpp: M = sum_i R_Bi^T (x) R_Ai^T (9 x 9), the cross block of Shah's K^T K; also used by
+// li.cpp.
+Eigen::Matrix<double, 9, 9> kronecker_sum(const axyb_pair *pairs, std::size_t m);
 // shah.cpp: the rotations alone (sign-free; zhuang.cpp uses it as a first estimate to settle
 // quaternion signs). sv2: second smallest singular value of the Kronecker system (its smallest is
 // ~0 for consistent data), svmax: largest. AXYB_OK or AXYB_EDEGENERATE.
-// M = sum_i R_Bi^T (x) R_Ai^T (9 x 9), the cross block of Shah's K^T K; also used by li.cpp.
-Eigen::Matrix<double, 9, 9> kronecker_sum(const axyb_pair *pairs, std::size_t m);
 axyb_status shah_rotations(const axyb_pair *pairs, std::size_t m, Mat3 *RX, Mat3 *RY, double *sv2,
                            double *svmax);
 
-// check.cpp. The per-pair quantities that validation, the check and zhuang share, computed in
-// one pass over the pairs (at m = 1000 every pass over the pairs costs several microseconds).
-struct Prepared {
-    std::vector<Eigen::Quaterniond> qa; // quat_from_rotation(R_Ai), w >= 0
-    std::vector<Eigen::Quaterniond> qb; // quat_from_rotation(R_Bi), w >= 0
-    Mat3 S = Mat3::Zero();              // sum_i R_Ai
-};
 // Validates every pair (finite translations, rotations orthonormal with det +1 within tol,
 // sigmas finite and >= 0: AXYB_EINPUT naming the pair, side and test) and fills prep.
 axyb_status prepare_pairs(const axyb_pair *pairs, std::size_t m, double tol, Prepared *prep,

@@ -24,14 +24,15 @@ axyb_status set_error(axyb_error *err, axyb_status status, int index, const char
 // Clears err (may be NULL) and returns AXYB_OK.
 axyb_status clear_error(axyb_error *err);
 
+struct Prepared; // core.hpp
+
 // solve.cpp: one linear method (zhuang, shah, li) on pairs that axyb_solve already validated and
-// checked; fills X, Y, residuals, RMS and the method's part of result->diag. qa, qb (may be NULL):
-// the quaternions of the R_Ai and R_Bi that prepare_pairs computed (w >= 0), reused instead of
-// recomputed; with both, the residuals take the quaternion route (residuals_quat in solve.cpp).
+// checked; fills X, Y, residuals, RMS and the method's part of result->diag. prep (may be NULL):
+// what prepare_pairs computed (quaternions, sum R_A), reused instead of recomputed; with it, the
+// residuals take the quaternion route (residuals_quat in solve.cpp).
 axyb_status solve_linear(axyb_method method, const axyb_pair *pairs, std::size_t m,
                          const axyb_options *opt, axyb_result *result, axyb_residual *residuals,
-                         axyb_error *err, const Eigen::Quaterniond *qa = nullptr,
-                         const Eigen::Quaterniond *qb = nullptr);
+                         axyb_error *err, const Prepared *prep = nullptr);
 
 // refine.cpp: methods ml and auto: best linear estimate by residual, then maximum-likelihood
 // refinement with covariance (issue 3). Same contract as solve_linear.

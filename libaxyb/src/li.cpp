@@ -28,8 +28,10 @@
 namespace axyb
 {
 
-axyb_status solve_li(const axyb_pair *pairs, std::size_t m, LinearOut *out, axyb_error *err)
+axyb_status solve_li(const axyb_pair *pairs, std::size_t m, const Prepared *prep, LinearOut *out,
+                     axyb_error *err)
 {
+    (void)prep; // li's own sums include sum R_A
     using Mat9 = Eigen::Matrix<double, 9, 9>;
     using Mat24 = Eigen::Matrix<double, 24, 24>;
     using Vec24 = Eigen::Matrix<double, 24, 1>;
@@ -130,7 +132,7 @@ axyb_status solve_li(const axyb_pair *pairs, std::size_t m, LinearOut *out, axyb
         }
     const Mat3 RX = rotation_nearest(X), RY = rotation_nearest(Y);
     Vec3 pX, pY;
-    solve_positions(pairs, m, RX, RY, &pX, &pY);
+    solve_positions(pairs, m, RY, &S, &pX, &pY);
     out->X = Pose{RX, pX};
     out->Y = Pose{RY, pY};
     return AXYB_OK;

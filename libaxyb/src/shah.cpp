@@ -78,14 +78,15 @@ axyb_status shah_rotations(const axyb_pair *pairs, std::size_t m, Mat3 *RX, Mat3
     return AXYB_OK;
 }
 
-axyb_status solve_shah(const axyb_pair *pairs, std::size_t m, LinearOut *out, axyb_error *err)
+axyb_status solve_shah(const axyb_pair *pairs, std::size_t m, const Prepared *prep, LinearOut *out,
+                       axyb_error *err)
 {
     Mat3 RX, RY;
     if (shah_rotations(pairs, m, &RX, &RY, &out->rot_sv_min, &out->rot_sv_max) != AXYB_OK)
         return set_error(err, AXYB_EDEGENERATE, -1,
                          "shah: the Kronecker system has no usable null vector");
     Vec3 pX, pY;
-    solve_positions(pairs, m, RX, RY, &pX, &pY);
+    solve_positions(pairs, m, RY, prep != nullptr ? &prep->S : nullptr, &pX, &pY);
     out->X = Pose{RX, pX};
     out->Y = Pose{RY, pY};
     return AXYB_OK;

@@ -118,17 +118,18 @@ void residuals_quat(const axyb_pair *pairs, std::size_t m, const Eigen::Quaterni
 namespace axyb
 {
 
-void solve_positions(const axyb_pair *pairs, std::size_t m, const Mat3 &RX, const Mat3 &RY,
+void solve_positions(const axyb_pair *pairs, std::size_t m, const Mat3 &RY, const Mat3 *Sin,
                      Vec3 *pX, Vec3 *pY)
 {
-    (void)RX; // (9) does not involve R_X: R_Ai p_X + p_Ai = R_Y p_Bi + p_Y
+    // (9) does not involve R_X: R_Ai p_X + p_Ai = R_Y p_Bi + p_Y
     // (32): F = [R_Ai, -I] stacked, D = [R_Y p_Bi - p_Ai]. F^T F = [[m I, -S^T], [-S, m I]] with
     // S = sum R_Ai (R_Ai^T R_Ai = I), F^T D = [sum R_Ai^T d_i; -sum d_i]. Accumulating these is
     // O(m) with 3x3 blocks; the 6x6 solve is an LDLT. One step of iterative refinement (residual
     // of (32) with the first solution) recovers the digits the normal equations lose.
     using Mat6 = Eigen::Matrix<double, 6, 6>;
     using Vec6 = Eigen::Matrix<double, 6, 1>;
-    // Sums over the pairs in plain arrays (row-major R_Ai, t_Ai, t_Bi as stored).
+    // Sums over the pairs in plain arrays (row-major R_Ai, t_Ai, t_Bi as stored); S only when
+    // the caller does not have it.
     double S[9] = {0}, g1[3] = {0, 0, 0}, g2[3] = {0, 0, 0};
     const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> RYr = RY;
     const double *y = RYr.data();
@@ -137,14 +138,15 @@ void solve_positions(const axyb_pair *pairs, std::size_t m, const Mat3 &RX, cons
         double d[3];
         for (int r = 0; r < 3; ++r)
             d[r] = y[3 * r] * tb[0] + y[3 * r + 1] * tb[1] + y[3 * r + 2] * tb[2] - ta[r];
-        for (int k = 0; k < 9; ++k)
-            S[k] += a[k];
+        if (Sin == nullptr)
+            for (int k = 0; k < 9; ++k)
+                S[k] += a[k];
         for (int c = 0; c < 3; ++c) {
             g1[c] += a[c] * d[0] + a[3 + c] * d[1] + a[6 + c] * d[2]; // (R_Ai^T d)_c
             g2[c] -= d[c];
         }
     }
-    const Mat3 Sm = Mat3RowCMap(S);
+    const Mat3 Sm = Sin != nullptr ? *Sin : Mat3(Mat3RowCMap(S));
     Mat6 N;
     N << (double)m * Mat3::Identity(), -Sm.transpose(), -Sm, (double)m * Mat3::Identity();
     Vec6 g;
@@ -177,21 +179,20 @@ void solve_positions(const axyb_pair *pairs, std::size_t m, const Mat3 &RX, cons
 
 axyb_status solve_linear(axyb_method method, const axyb_pair *pairs, std::size_t m,
                          const axyb_options *opt, axyb_result *result, axyb_residual *residuals,
-                         axyb_error *err, const Eigen::Quaterniond *qa,
-                         const Eigen::Quaterniond *qb)
+                         axyb_error *err, const Prepared *prep)
 {
     (void)opt;
     LinearOut out;
     axyb_status s;
     switch (method) {
     case AXYB_METHOD_ZHUANG:
-        s = solve_zhuang(pairs, m, qa, qb, &out, err);
+        s = solve_zhuang(pairs, m, prep, &out, err);
         break;
     case AXYB_METHOD_SHAH:
-        s = solve_shah(pairs, m, &out, err);
+        s = solve_shah(pairs, m, prep, &out, err);
         break;
     case AXYB_METHOD_LI:
-        s = solve_li(pairs, m, &out, err);
+        s = solve_li(pairs, m, prep, &out, err);
         break;
     default:
         return set_error(err, AXYB_EINVAL, -1, "solve_linear: %s is not a linear method",
@@ -235,9 +236,9 @@ axyb_status solve_linear(axyb_method method, const axyb_pair *pairs, std::size_t
         if (!std::isfinite(result->X.R[k]) || !std::isfinite(result->Y.R[k]))
             return set_error(err, AXYB_EDEGENERATE, -1, "%s produced a non-finite rotation",
                              axyb_method_name(method));
-    if (qa != nullptr && qb != nullptr) {
-        residuals_quat(pairs, m, qa, qb, result->X, result->Y, residuals, &result->rms_position,
-                       &result->rms_rotation);
+    if (prep != nullptr) {
+        residuals_quat(pairs, m, prep->qa.data(), prep->qb.data(), result->X, result->Y, residuals,
+                       &result->rms_position, &result->rms_rotation);
         return clear_error(err);
     }
     return axyb_residuals(pairs, m, &result->X, &result->Y, residuals, &result->rms_position,
@@ -376,8 +377,7 @@ axyb_status axyb_solve(const axyb_pair *pairs, size_t m, const axyb_options *opt
         case AXYB_METHOD_ZHUANG:
         case AXYB_METHOD_SHAH:
         case AXYB_METHOD_LI:
-            s = solve_linear(opt->method, pairs, m, opt, result, residuals, err, prep.qa.data(),
-                             prep.qb.data());
+            s = solve_linear(opt->method, pairs, m, opt, result, residuals, err, &prep);
             break;
         case AXYB_METHOD_ML:
         case AXYB_METHOD_AUTO:

@@ -24,8 +24,9 @@
 //     <= 120 deg: the decision is far from the noise);
 //  2. if some pairs remain, estimate the orthogonal map L: q -> y o q o x* from the pairs decided
 //     so far (4x4 Procrustes), or, when their b_i do not span R^4, from Shah's sign-free
-//     Kronecker estimate of x, y; then for every pair sign(a_i) = sign(a_i . L b_i), which is
-//     +-1 up to noise for a consistent estimate;
+//     Kronecker estimate of x, y (its overall sign aligned with the pairs of step 1); then for
+//     each remaining pair sign(a_i) = sign(a_i . L b_i), which is +-1 up to noise for a
+//     consistent estimate;
 //  3. solve with all pairs.
 //
 // Singular set (20)-(21): (14) divides by a0, and (12) by y0, so a rotation of A_i or of Y at or
@@ -486,9 +487,11 @@ axyb_status solve_rot(const Data &d, bool refine, Solved *s, axyb_error *err)
 
 } // namespace
 
-axyb_status solve_zhuang(const axyb_pair *pairs, std::size_t m, const Quat *qa, const Quat *qb_in,
+axyb_status solve_zhuang(const axyb_pair *pairs, std::size_t m, const Prepared *prep,
                          LinearOut *out, axyb_error *err)
 {
+    const Quat *qa = prep != nullptr ? prep->qa.data() : nullptr;
+    const Quat *qb_in = prep != nullptr ? prep->qb.data() : nullptr;
     // a_i get their signs settled here, so they are a copy; b_i are used as given.
     std::vector<Quat> qa_signed(m), qb_own(qb_in != nullptr ? 0 : m);
     for (std::size_t i = 0; i < m; ++i) {
@@ -499,7 +502,7 @@ axyb_status solve_zhuang(const axyb_pair *pairs, std::size_t m, const Quat *qa, 
     Data d{qa_signed.data(), qb_in != nullptr ? qb_in : qb_own.data(), {}};
     Quat *const a = qa_signed.data(); // the signs of a_i are settled here (d.a reads them)
     // Signs, step 1: against pair 0.
-    bool all = true;
+    std::vector<int> rest; // the pairs step 1 cannot decide
     d.idx.reserve(m);
     for (std::size_t i = 0; i < m; ++i) {
         const double bb = d.b[0].coeffs().dot(d.b[i].coeffs());
@@ -508,9 +511,10 @@ axyb_status solve_zhuang(const axyb_pair *pairs, std::size_t m, const Quat *qa, 
                 a[i].coeffs() = -a[i].coeffs();
             d.idx.push_back((int)i);
         } else {
-            all = false;
+            rest.push_back((int)i);
         }
     }
+    const bool all = rest.empty();
     // Step 2: a first estimate for the rest. The map L: q -> y o q o x* is orthogonal on R^4
     // and a_i = L b_i for the pairs signed so far, so L is the orthogonal Procrustes solution of
     // sum a_i b_i^T over them (a 4x4 SVD; up to 64 of them, evenly spaced, are plenty for an
@@ -540,7 +544,13 @@ axyb_status solve_zhuang(const axyb_pair *pairs, std::size_t m, const Quat *qa, 
                 L.col(k) = (yh * e * xh.conjugate()).coeffs();
             }
         }
-        for (std::size_t i = 0; i < m; ++i)
+        // Shah's x, y carry no sign: align L with the pairs step 1 signed (Procrustes is).
+        double align = 0.0;
+        for (std::size_t k = 0; k < d.idx.size(); k += step)
+            align += a[d.idx[k]].coeffs().dot(L * d.b[d.idx[k]].coeffs());
+        if (align < 0.0)
+            L = -L;
+        for (int i : rest)
             if (a[i].coeffs().dot(L * d.b[i].coeffs()) < 0.0)
                 a[i].coeffs() = -a[i].coeffs();
         d.idx.resize(m);
@@ -554,7 +564,7 @@ axyb_status solve_zhuang(const axyb_pair *pairs, std::size_t m, const Quat *qa, 
         return st;
     const Mat3 RX = rotation_from_quat(s.x), RY = rotation_from_quat(s.y);
     Vec3 pX, pY;
-    solve_positions(pairs, m, RX, RY, &pX, &pY);
+    solve_positions(pairs, m, RY, prep != nullptr ? &prep->S : nullptr, &pX, &pY);
     out->X = Pose{RX, pX};
     out->Y = Pose{RY, pY};
     out->rot_sv_min = s.sv_min;
