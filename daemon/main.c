@@ -24,7 +24,8 @@ static void usage(FILE *f)
             "  --help               this text\n"
             "\n"
             "Signals: SIGTERM/SIGINT exit cleanly, SIGHUP reloads the configuration (collected\n"
-            "pairs are kept). Built-in input drivers:");
+            "pairs are kept, and the station in progress unless a [station] threshold or the\n"
+            "robot's joint count changed). Built-in input drivers:");
     int any = 0;
     for (size_t i = 0; driver_at(i) != NULL; i++) {
         fprintf(f, " %s", driver_at(i)->name);

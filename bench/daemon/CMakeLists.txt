@@ -1,5 +1,6 @@
 # axybd figures: CPU at 1 kHz + 1 kHz, station-to-calibration latency, throughput, peak RSS.
-# Run: build/bench/daemon/bench_daemon [--seconds 20] [--port 7851]
+# Run: build/bench/daemon/bench_daemon [--seconds 20] [--port 7851] [--batch-ms MS] [--bare]
+#      [--cpu-only] [--recv-buf BYTES]   (see the comment at the top of bench_daemon.c)
 if(NOT TARGET axybd)
   return()
 endif()

@@ -322,6 +322,12 @@ int main(int argc, char **argv)
         _exit(127);
     }
     pump_until(&b, mono() + 1.0);
+    int early;
+    if (waitpid(b.pid, &early, WNOHANG) == b.pid) {
+        fprintf(stderr, "bench_daemon: %s exited at start (status %d); log in %s\n",
+                bare ? "the subscriber" : axybd, WIFEXITED(early) ? WEXITSTATUS(early) : -1, logp);
+        return 1;
+    }
 
     /* 1 + 2: real time, 1 kHz each, stations. */
     const double rate = 1000, dwell = 1.5, move = 0.5;
