@@ -5,16 +5,16 @@
 //   c_i = b - (b0 / a0) a                                                      (13)
 //   G_i w = c_i,  w = [x / y0; y / y0]                                         (15), (12)
 // stacked into G w = C (22)-(23) and solved in least squares. The 3m x 6 G is not formed: its
-// 6x6 normal equations G^T G w = G^T C are accumulated in O(m) and solved through their
-// eigendecomposition (the square roots of the eigenvalues are G's singular values, reported in
-// the diagnostics). Normal equations square the condition number, so one step of iterative
-// refinement against the stacked residual C - G w (a second O(m) pass) follows; noise-free data
-// are then recovered to ~1e-13 relative. A 3m x 6 SVD would cost ~50x more at m = 1000 for no
-// gain in the well-posed case, and the ill-posed case is reported, not solved.
-// Then (24a-c): y0 = (1 + w4^2 + w5^2 + w6^2)^(-1/2) (the overall sign of (x, y) is free; y0 > 0
-// is taken), y = y0 w[4..6], x = y0 w[1..3]; (24d) |x0| = (1 - |x|^2)^(1/2) with its sign from
-// (17), x0 = (a.x + b0 y0 - b.y) / a0, summed over the pairs with weights a0^2 so no single pair
-// with a small a0 decides it. Positions from (32) (solve.cpp).
+// 6x6 normal equations G^T G w = G^T C are accumulated in O(m) and solved (LDLT; G's extreme
+// singular values, reported in the diagnostics, from power and inverse iteration). Normal
+// equations square the condition number, so one step of iterative refinement against the
+// stacked residual C - G w (a second O(m) pass) follows when that matters (ill-conditioned and
+// not noisy, see core()); noise-free data are then recovered to ~1e-13 relative. A 3m x 6 SVD would
+// cost ~50x more at m = 1000 for no gain in the well-posed case, and the ill-posed case is
+// reported, not solved. Then (24a-c): y0 = (1 + w4^2 + w5^2 + w6^2)^(-1/2) (the overall sign of (x,
+// y) is free; y0 > 0 is taken), y = y0 w[4..6], x = y0 w[1..3]; (24d) |x0| = (1 - |x|^2)^(1/2) with
+// its sign from (17), x0 = (a.x + b0 y0 - b.y) / a0, summed over the pairs with weights a0^2 so no
+// single pair with a small a0 decides it. Positions from (32) (solve.cpp).
 //
 // Quaternion signs (not settled by the paper). q and -q are one rotation, but (10)
 // a_i o x = y o b_i holds for one fixed (x, y) only if each a_i carries the sign of y o b_i o x*.
@@ -248,18 +248,41 @@ Core core(const Data &d, const Quat &w, const Quat &v, bool refine, bool early)
     const Vec3 sb(lane_sum(s2.sb[0]) + s1.sb[0], lane_sum(s2.sb[1]) + s1.sb[1],
                   lane_sum(s2.sb[2]) + s1.sb[2]);
     N.triangularView<Eigen::StrictlyUpper>() = N.transpose();
-    const Eigen::SelfAdjointEigenSolver<Mat6> es(N);
-    const Vec6 ev = es.eigenvalues();
+    // Solve by LDLT. The extreme eigenvalues (squared singular values of G, for the diagnostics
+    // and the rank test) are Rayleigh quotients after 8 steps of power and inverse iteration, as
+    // in li.cpp. Only when the factorisation is not positive or the system looks rank deficient
+    // does the eigendecomposition decide (and give the null vector the caller needs then).
+    const Eigen::LDLT<Mat6> ldlt(N);
+    Vec6 ev = Vec6::Zero();
+    bool fast = ldlt.info() == Eigen::Success && ldlt.isPositive();
+    if (fast) {
+        Vec6 u = Vec6::Ones(), v(1.0, 1.01, 1.02, 1.03, 1.04, 1.05);
+        for (int it = 0; it < 8; ++it) {
+            u = (N * u).normalized();
+            v = ldlt.solve(v).normalized();
+        }
+        ev[0] = v.dot(N * v);
+        ev[5] = u.dot(N * u);
+        fast =
+            std::isfinite(ev[0]) && std::isfinite(ev[5]) && ev[0] > kRankRatio * kRankRatio * ev[5];
+    }
+    Mat6 Ninv = Mat6::Zero();
+    if (!fast) {
+        const Eigen::SelfAdjointEigenSolver<Mat6> es(N);
+        ev = es.eigenvalues();
+        if (!(ev[0] > kRankRatio * kRankRatio * ev[5]) || !std::isfinite(ev[5])) {
+            out.sv_min = std::sqrt(std::max(0.0, ev[0]));
+            out.sv_max = std::sqrt(std::max(0.0, ev[5]));
+            out.singular = true;
+            out.null_y = es.eigenvectors().col(0).tail<3>();
+            return out;
+        }
+        Ninv = es.eigenvectors() * ev.cwiseInverse().asDiagonal() * es.eigenvectors().transpose();
+    }
     out.sv_min = std::sqrt(std::max(0.0, ev[0]));
     out.sv_max = std::sqrt(std::max(0.0, ev[5]));
-    if (!(ev[0] > kRankRatio * kRankRatio * ev[5]) || !std::isfinite(ev[5])) {
-        out.singular = true;
-        out.null_y = es.eigenvectors().col(0).tail<3>();
-        return out;
-    }
-    const Mat6 Ninv =
-        es.eigenvectors() * ev.cwiseInverse().asDiagonal() * es.eigenvectors().transpose();
-    Vec6 wv = Ninv * h;
+    auto solve = [&](const Vec6 &rhs) { return fast ? Vec6(ldlt.solve(rhs)) : Vec6(Ninv * rhs); };
+    Vec6 wv = solve(h);
     // Normal equations lose ~eps cond(G)^2; below cond 1e3 (error < 1e-10) no refinement needed.
     // Nor is it when the data are noisy: the rounding error of the normal equations, ~eps cond(N)
     // |w| (with a margin of 1e3 for the accumulation), is then far below the least-squares
@@ -290,7 +313,7 @@ Core core(const Data &d, const Quat &w, const Quat &v, bool refine, bool early)
             g_row(ap, b, &G, &c);
             hr.noalias() += G.transpose() * (c - G * wv);
         }
-        wv += Ninv * hr;
+        wv += solve(hr);
     }
     // (24a-c), (24d)
     const double y0 = 1.0 / std::sqrt(1.0 + wv.tail<3>().squaredNorm());
