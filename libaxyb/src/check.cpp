@@ -113,13 +113,14 @@ int count_distinct(const std::vector<Eigen::Quaterniond> &qa)
         for (std::size_t j = i; j > 0 && sorted[j] < sorted[j - 1]; --j)
             std::swap(sorted[j], sorted[j - 1]);
     std::vector<std::size_t> reps; // indices into sorted, in increasing key order
+    reps.reserve(m);
     for (std::size_t s = 0; s < m; ++s) {
-        const Eigen::Vector4d c = qa[sorted[s].second].coeffs();
         bool same = false;
         for (std::size_t r = reps.size(); r-- > 0;) {
             if (sorted[reps[r]].first < sorted[s].first - kAngleEps)
                 break;
-            if (quat_angle(c, qa[sorted[reps[r]].second].coeffs()) <= kAngleEps) {
+            if (quat_angle(qa[sorted[s].second].coeffs(), qa[sorted[reps[r]].second].coeffs()) <=
+                kAngleEps) {
                 same = true;
                 break;
             }

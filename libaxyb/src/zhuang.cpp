@@ -527,6 +527,7 @@ axyb_status solve_zhuang(const axyb_pair *pairs, std::size_t m, const Prepared *
     // Signs, step 1: against pair 0.
     std::vector<int> rest; // the pairs step 1 cannot decide
     d.idx.reserve(m);
+    rest.reserve(m);
     for (std::size_t i = 0; i < m; ++i) {
         const double bb = d.b[0].coeffs().dot(d.b[i].coeffs());
         if (std::fabs(bb) >= 0.5) {
