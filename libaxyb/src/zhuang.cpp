@@ -203,12 +203,12 @@ Core core(const Data &d, const Quat &w, const Quat &v, bool refine, bool early)
     // Most solves run in the original frame: w o a_i = a_i then, no product needed.
     const bool ident = w.coeffs() == Quat(1, 0, 0, 0).coeffs();
     const bool vident = v.coeffs() == Quat(1, 0, 0, 0).coeffs();
-    // The sum of (17) is linear in (x, y0, y): sum a0 (a.x + b0 y0 - b.y) = sa.x + sb0 y0 - sb.y
-    // with sa = sum a0 a, sb0 = sum a0 b0, sb = sum a0 b, so it rides along in this pass.
-    // Frame-changed quaternions, laid out component by component so that pairs 2k and 2k+1
-    // sit in the two lanes of one load; in blocks of 64 pairs on the stack (a heap buffer the
-    // size of the data would be one more allocation per solve, and with it page faults when the
-    // allocator returns the memory in between).
+    // One pass accumulates the normal equations and, since the sum of (17) is linear in
+    // (x, y0, y) (sum a0 (a.x + b0 y0 - b.y) = sa.x + sb0 y0 - sb.y with sa = sum a0 a,
+    // sb0 = sum a0 b0, sb = sum a0 b), that sum too. Frame-changed quaternions, laid out component
+    // by component so that pairs 2k and 2k+1 sit in the two lanes of one load; in blocks of 64
+    // pairs on the stack (a heap buffer the size of the data would be one more allocation per
+    // solve, and with it page faults when the allocator returns the memory in between).
     using L2 = Eigen::Array2d;
     using M2 = Eigen::Map<const L2>;
     constexpr std::size_t kBlock = 64;
@@ -256,13 +256,13 @@ Core core(const Data &d, const Quat &w, const Quat &v, bool refine, bool early)
     Vec6 ev = Vec6::Zero();
     bool fast = ldlt.info() == Eigen::Success && ldlt.isPositive();
     if (fast) {
-        Vec6 u = Vec6::Ones(), v(1.0, 1.01, 1.02, 1.03, 1.04, 1.05);
+        Vec6 top = Vec6::Ones(), low(1.0, 1.01, 1.02, 1.03, 1.04, 1.05);
         for (int it = 0; it < 8; ++it) {
-            u = (N * u).normalized();
-            v = ldlt.solve(v).normalized();
+            top = (N * top).normalized();
+            low = ldlt.solve(low).normalized();
         }
-        ev[0] = v.dot(N * v);
-        ev[5] = u.dot(N * u);
+        ev[0] = low.dot(N * low);
+        ev[5] = top.dot(N * top);
         fast =
             std::isfinite(ev[0]) && std::isfinite(ev[5]) && ev[0] > kRankRatio * kRankRatio * ev[5];
     }
