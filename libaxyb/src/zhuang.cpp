@@ -179,10 +179,6 @@ inline void sums_add(const T &a0, const T &ax, const T &ay, const T &az, const T
     s->sb0 += a0 * b0;
 }
 
-inline double lane_sum(double x)
-{
-    return x;
-}
 inline double lane_sum(const Eigen::Array2d &x)
 {
     return x[0] + x[1];
