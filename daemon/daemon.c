@@ -39,10 +39,9 @@ typedef struct axybd {
 
     lcm_t *lcm;
     int lcm_fd;
-    int lcm_watched;            /* lcm_fd is in the epoll set (not during a batching pause) */
-    int64_t lcm_resume;         /* end of the batching pause (CLOCK_MONOTONIC us) */
-    int64_t armed;              /* the timerfd's deadline as last set; -2 = unknown (it fired) */
-    int64_t now_mono, now_real; /* the current loop pass's clocks, for every sample it handles */
+    int lcm_watched;    /* lcm_fd is in the epoll set (not during a batching pause) */
+    int64_t lcm_resume; /* end of the batching pause (CLOCK_MONOTONIC us) */
+    int64_t armed;      /* the timerfd's deadline as last set; -2 = unknown (it fired) */
     lcm_subscription_t *cmd_sub;
     inputs *in;
     int drv_fds[2];
@@ -257,37 +256,26 @@ static void drain_station(axybd *d)
     }
 }
 
-/* Samples use the loop pass's clocks (taken once per pass, and again after a solve) rather than
- * two clock reads per message: within a pass they differ by microseconds, far below the
- * age and max_future resolutions they feed. */
-static void refresh_clocks(axybd *d)
-{
-    d->now_mono = loop_mono_us();
-    d->now_real = loop_real_us();
-}
-
+/* The clocks are read per sample (vDSO, tens of ns): a time taken once per pass would be older
+ * than samples stamped during a long drain, which max_future = 0 would then drop. */
 static void on_tracker(void *user, const tracker_sample *s)
 {
     axybd *d = user;
     d->tracker_count++;
-    d->tracker_last_mono = d->now_mono;
-    station_add_tracker(d->st, s, d->now_real);
-    if (station_has_event(d->st)) {
+    d->tracker_last_mono = loop_mono_us();
+    station_add_tracker(d->st, s, loop_real_us());
+    if (station_has_event(d->st))
         drain_station(d);
-        refresh_clocks(d);
-    }
 }
 
 static void on_joints(void *user, const joint_sample *s)
 {
     axybd *d = user;
     d->joints_count++;
-    d->joints_last_mono = d->now_mono;
-    station_add_joints(d->st, s, d->now_real);
-    if (station_has_event(d->st)) {
+    d->joints_last_mono = loop_mono_us();
+    station_add_joints(d->st, s, loop_real_us());
+    if (station_has_event(d->st))
         drain_station(d);
-        refresh_clocks(d);
-    }
 }
 
 static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
@@ -307,7 +295,6 @@ static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *us
         logf_("command: capture");
         station_capture(d->st);
         drain_station(d);
-        refresh_clocks(d);
         break;
     case AXYB_COMMAND_T_SOLVE:
         logf_("command: solve");
@@ -645,8 +632,7 @@ static void run_loop(axybd *d)
             d->exit_code = 1;
             break;
         }
-        refresh_clocks(d);
-        int64_t now = d->now_mono;
+        int64_t now = loop_mono_us();
         for (int i = 0; i < n && d->running; i++) {
             if (ev[i].kind == LOOP_SIGNAL) {
                 if (ev[i].signo == SIGTERM || ev[i].signo == SIGINT) {
