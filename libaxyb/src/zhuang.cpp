@@ -49,8 +49,8 @@
 // X = X' V^T restores the flange frame.
 // AXYB_WARN_FRAME_CHANGE is set when either change was applied.
 //
-// Cost: found by solving, each change of frame is one more O(m) pass. For m > 96 the frames are
-// chosen before the full solve instead, from the x and y of a 48-pair probe (solve_rot), so
+// Cost: found by solving, each change of frame is one more O(m) pass. For m > 64 the frames are
+// chosen before the full solve instead, from the x and y of a 32-pair probe (solve_rot), so
 // the full data are solved once; if that solve contradicts the probe, the search above runs on
 // all pairs.
 #include <cmath>
@@ -165,10 +165,17 @@ inline void sums_add(const T &a0, const T &ax, const T &ay, const T &az, const T
     g[0][4] -= bz, g[0][5] += by, g[1][3] += bz, g[1][5] -= bx, g[2][3] -= by, g[2][4] += bx;
     const T br = b0 * r;
     const T c[3] = {bx - br * ax, by - br * ay, bz - br * az};
+    // The left block P = a0 I + Omega(a) + a a^T / a0 of (14) is (R(a) + I) / (2 a0), so
+    // P^T P = (2I + R + R^T) / (4 a0^2) = I + (a / a0)(a / a0)^T for a unit a: one product per
+    // entry (the I is added once, by the caller), and no cancellation of 1/a0^2-sized terms.
     int e = 0;
     for (int k = 0; k < 6; ++k) {
-        for (int j = k; j < 6; ++j)
-            s->N[e++] += g[0][j] * g[0][k] + g[1][j] * g[1][k] + g[2][j] * g[2][k];
+        for (int j = k; j < 6; ++j, ++e) {
+            if (j < 3)
+                s->N[e] += ar[j] * ar[k];
+            else
+                s->N[e] += g[0][j] * g[0][k] + g[1][j] * g[1][k] + g[2][j] * g[2][k];
+        }
         s->h[k] += g[0][k] * c[0] + g[1][k] * c[1] + g[2][k] * c[2];
     }
     s->ctc += c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
@@ -213,31 +220,58 @@ Core core(const Data &d, const Quat &w, const Quat &v, bool refine, bool early)
     sums_zero(&s2);
     Sums<double> s1;
     sums_zero(&s1);
+    // The changes of frame, a' = w o a and b' = b o v, are done in the lanes too (w and v are
+    // the same for every pair).
+    const L2 w0 = L2::Constant(w.w()), w1 = L2::Constant(w.x()), w2 = L2::Constant(w.y()),
+             w3 = L2::Constant(w.z()), v0 = L2::Constant(v.w()), v1 = L2::Constant(v.x()),
+             v2 = L2::Constant(v.y()), v3 = L2::Constant(v.z());
+    L2 min_a0 = L2::Constant(INFINITY);
     for (std::size_t b0 = 0; b0 < n; b0 += kBlock) {
         const std::size_t nb = std::min(kBlock, n - b0);
         alignas(16) double q[8][kBlock];
         for (std::size_t k = 0; k < nb; ++k) {
+            const Quat &a = d.a[d.idx[b0 + k]], &b = d.b[d.idx[b0 + k]];
+            q[0][k] = a.w(), q[1][k] = a.x(), q[2][k] = a.y(), q[3][k] = a.z();
+            q[4][k] = b.w(), q[5][k] = b.x(), q[6][k] = b.y(), q[7][k] = b.z();
+        }
+        std::size_t k = 0;
+        for (; k + 1 < nb; k += 2) {
+            L2 aw = M2(q[0] + k), ax = M2(q[1] + k), ay = M2(q[2] + k), az = M2(q[3] + k);
+            L2 bw = M2(q[4] + k), bx = M2(q[5] + k), by = M2(q[6] + k), bz = M2(q[7] + k);
+            if (!ident) { // w o a
+                const L2 pw = w0 * aw - w1 * ax - w2 * ay - w3 * az;
+                const L2 px = w0 * ax + w1 * aw + w2 * az - w3 * ay;
+                const L2 py = w0 * ay + w2 * aw + w3 * ax - w1 * az;
+                const L2 pz = w0 * az + w3 * aw + w1 * ay - w2 * ax;
+                aw = pw, ax = px, ay = py, az = pz;
+            }
+            if (!vident) { // b o v
+                const L2 pw = bw * v0 - bx * v1 - by * v2 - bz * v3;
+                const L2 px = bw * v1 + bx * v0 + by * v3 - bz * v2;
+                const L2 py = bw * v2 + by * v0 + bz * v1 - bx * v3;
+                const L2 pz = bw * v3 + bz * v0 + bx * v2 - by * v1;
+                bw = pw, bx = px, by = py, bz = pz;
+            }
+            min_a0 = min_a0.min(aw.abs());
+            sums_add<L2>(aw, ax, ay, az, bw, bx, by, bz, &s2);
+        }
+        if (k < nb) { // an odd last block
             const int i = d.idx[b0 + k];
             const Quat ap = ident ? d.a[i] : w * d.a[i];
             const Quat bp = vident ? d.b[i] : d.b[i] * v;
             out.min_a0 = std::min(out.min_a0, std::fabs(ap.w()));
-            q[0][k] = ap.w(), q[1][k] = ap.x(), q[2][k] = ap.y(), q[3][k] = ap.z();
-            q[4][k] = bp.w(), q[5][k] = bp.x(), q[6][k] = bp.y(), q[7][k] = bp.z();
+            sums_add<double>(ap.w(), ap.x(), ap.y(), ap.z(), bp.w(), bp.x(), bp.y(), bp.z(), &s1);
         }
-        std::size_t k = 0;
-        for (; k + 1 < nb; k += 2)
-            sums_add<L2>(M2(q[0] + k), M2(q[1] + k), M2(q[2] + k), M2(q[3] + k), M2(q[4] + k),
-                         M2(q[5] + k), M2(q[6] + k), M2(q[7] + k), &s2);
-        if (k < nb) // an odd last block
-            sums_add<double>(q[0][k], q[1][k], q[2][k], q[3][k], q[4][k], q[5][k], q[6][k], q[7][k],
-                             &s1);
     }
+    out.min_a0 = std::min(out.min_a0, std::min(min_a0[0], min_a0[1]));
     int e = 0;
     for (int c0 = 0; c0 < 6; ++c0) {
         for (int r0 = c0; r0 < 6; ++r0, ++e)
             N(r0, c0) = lane_sum(s2.N[e]) + s1.N[e];
         h[c0] = lane_sum(s2.h[c0]) + s1.h[c0];
     }
+    for (int k = 0; k < 3; ++k) // the I of every pair's P^T P (see sums_add)
+        N(k, k) += (double)n;
     const double ctc = lane_sum(s2.ctc) + s1.ctc, sb0 = lane_sum(s2.sb0) + s1.sb0;
     const Vec3 sa(lane_sum(s2.sa[0]) + s1.sa[0], lane_sum(s2.sa[1]) + s1.sa[1],
                   lane_sum(s2.sa[2]) + s1.sa[2]);
@@ -468,7 +502,7 @@ axyb_status search_rot(const Data &d, bool refine, Solved *s, axyb_error *err)
 // decides as before, so the answer never depends on the probe being representative.
 axyb_status solve_rot(const Data &d, bool refine, Solved *s, axyb_error *err)
 {
-    constexpr std::size_t kProbe = 48;
+    constexpr std::size_t kProbe = 32;
     const std::size_t n = d.idx.size();
     if (n > 2 * kProbe) {
         Data probe{d.a, d.b, {}};
