@@ -243,6 +243,18 @@ int main(int argc, char **argv)
     long recv_buf = 0;
     int batch_ms = -1, bare = 0, cpu_only = 0;
     for (int i = 1; i < argc; i++) {
+        if (strcmp(argv[i], "--help") == 0) {
+            printf(
+                "usage: bench_daemon [--seconds S] [--port P] [--axybd PATH] [--recv-buf BYTES]\n"
+                "                    [--batch-ms MS] [--bare] [--cpu-only]\n"
+                "CPU at 1 kHz tracker + 1 kHz joints, station-end -> calibration latency,\n"
+                "throughput and peak RSS of axybd on its own loopback LCM port.\n"
+                "  --bare      a do-nothing LCM subscriber instead of axybd (LCM's own floor)\n"
+                "  --cpu-only  skip the throughput bursts\n"
+                "  --batch-ms  the daemon's [lcm] batch_ms\n"
+                "  --recv-buf  LCM's recv_buf_size for the daemon's URL\n");
+            return 0;
+        }
         if (strcmp(argv[i], "--bare") == 0) {
             bare = 1;
             continue;
