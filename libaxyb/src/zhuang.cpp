@@ -587,8 +587,8 @@ axyb_status solve_zhuang(const axyb_pair *pairs, std::size_t m, const Prepared *
             L = svd.matrixU() * svd.matrixV().transpose();
         } else {
             Mat3 RX, RY;
-            double a, b;
-            if (shah_rotations(pairs, m, &RX, &RY, &a, &b) != AXYB_OK)
+            double sv2, svmax;
+            if (shah_rotations(pairs, m, &RX, &RY, &sv2, &svmax) != AXYB_OK)
                 return set_error(err, AXYB_EDEGENERATE, -1,
                                  "zhuang: no first estimate to settle the quaternion signs");
             const Quat xh = quat_from_rotation(RX), yh = quat_from_rotation(RY);
