@@ -26,7 +26,9 @@
 // warning.
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
+#include <memory>
 #include <vector>
 
 #include <Eigen/SVD>
@@ -98,37 +100,46 @@ int count_distinct(const std::vector<Eigen::Quaterniond> &qa)
     // order then only compares rotations whose keys are within kAngleEps.
     const Eigen::Vector4d dir = Eigen::Vector4d(0.5377, 0.1832, -0.2258, 0.7862).normalized();
     const std::size_t m = qa.size();
-    std::vector<std::pair<double, std::size_t>> key(m), sorted(m);
-    std::vector<std::size_t> count(m + 1, 0);
+    if (m == 0)
+        return 0;
+    // One buffer for the keys and their sorted copy (not value-initialised: every entry is
+    // written before it is read), one for the bucket counts, reused for the representatives.
+    struct Key {
+        double k;
+        std::uint32_t i;
+        bool operator<(const Key &o) const { return k < o.k || (k == o.k && i < o.i); }
+    };
+    std::unique_ptr<Key[]> buf(new Key[2 * m]);
+    std::unique_ptr<std::uint32_t[]> count(new std::uint32_t[m + 1]());
+    Key *key = buf.get(), *sorted = buf.get() + m;
     auto bucket = [m](double k) { return std::min(m - 1, (std::size_t)(k * (double)m)); };
     for (std::size_t i = 0; i < m; ++i) {
-        key[i] = {std::fabs(qa[i].coeffs().dot(dir)), i};
-        ++count[bucket(key[i].first) + 1];
+        key[i] = Key{std::fabs(qa[i].coeffs().dot(dir)), (std::uint32_t)i};
+        ++count[bucket(key[i].k) + 1];
     }
     for (std::size_t b = 0; b < m; ++b)
         count[b + 1] += count[b];
-    for (const auto &k : key)
-        sorted[count[bucket(k.first)]++] = k;
+    for (std::size_t i = 0; i < m; ++i)
+        sorted[count[bucket(key[i].k)]++] = key[i];
     for (std::size_t i = 1; i < m; ++i)
         for (std::size_t j = i; j > 0 && sorted[j] < sorted[j - 1]; --j)
             std::swap(sorted[j], sorted[j - 1]);
-    std::vector<std::size_t> reps; // indices into sorted, in increasing key order
-    reps.reserve(m);
+    std::uint32_t *reps = count.get(); // indices into sorted, in increasing key order
+    std::size_t nreps = 0;
     for (std::size_t s = 0; s < m; ++s) {
         bool same = false;
-        for (std::size_t r = reps.size(); r-- > 0;) {
-            if (sorted[reps[r]].first < sorted[s].first - kAngleEps)
+        for (std::size_t r = nreps; r-- > 0;) {
+            if (sorted[reps[r]].k < sorted[s].k - kAngleEps)
                 break;
-            if (quat_angle(qa[sorted[s].second].coeffs(), qa[sorted[reps[r]].second].coeffs()) <=
-                kAngleEps) {
+            if (quat_angle(qa[sorted[s].i].coeffs(), qa[sorted[reps[r]].i].coeffs()) <= kAngleEps) {
                 same = true;
                 break;
             }
         }
         if (!same)
-            reps.push_back(s);
+            reps[nreps++] = (std::uint32_t)s;
     }
-    return (int)reps.size();
+    return (int)nreps;
 }
 
 // max over the tests of check_rotation (|R^T R - I| entrywise, |det R - 1|) on the row-major
