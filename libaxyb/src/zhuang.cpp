@@ -375,29 +375,47 @@ Quat best_frame(const Data &d, const Quat &current, const Quat *y, double *score
     auto y_ok = [y](const Quat &w) {
         return y == nullptr || std::fabs(w.w() * y->w() - w.vec().dot(y->vec())) >= kWorldTol;
     };
-    // min over the pairs, abandoned as soon as it cannot beat `floor`
-    auto eval = [&](const Quat &w, double floor) {
+    // min over the pairs (every step-th), abandoned as soon as it falls below `floor`
+    auto eval = [&](const Quat &w, double floor, std::size_t step) {
         double s = INFINITY;
-        for (int i : d.idx) {
-            s = std::min(s, std::fabs(w.w() * d.a[i].w() - w.vec().dot(d.a[i].vec())));
-            if (s <= floor)
+        for (std::size_t k = 0; k < d.idx.size(); k += step) {
+            const Quat &a = d.a[d.idx[k]];
+            s = std::min(s, std::fabs(w.w() * a.w() - w.vec().dot(a.vec())));
+            if (s < floor)
                 break;
         }
         return s;
     };
-    Quat best = current;
-    double bs = y_ok(current) ? eval(current, -1.0) : -1.0;
-    for (const Quat &w : candidates()) {
-        if (!y_ok(w))
-            continue;
-        const double s = eval(w, bs);
-        if (s > bs) {
-            bs = s;
-            best = w;
-        }
-    }
-    if (bs < 0.0) // no candidate meets kWorldTol (only for a y estimate that is not unit)
+    // The frames in the order that settles ties: `current` first, then the candidates.
+    Quat list[13];
+    int nl = 0;
+    if (y_ok(current))
+        list[nl++] = current;
+    for (const Quat &w : candidates())
+        if (y_ok(w))
+            list[nl++] = w;
+    if (nl == 0) // no candidate meets kWorldTol (only for a y estimate that is not unit)
         return best_frame(d, current, nullptr, score);
+    // The frame that looks best on a sample of the pairs is scanned in full first: its minimum
+    // is then a tight floor and the others are abandoned early. The choice is the same as
+    // scanning in list order (largest minimum, the first of equal ones).
+    const std::size_t step = std::max<std::size_t>(1, d.idx.size() / 32);
+    int bj = 0;
+    double bsample = -1.0;
+    for (int j = 0; j < nl; ++j) {
+        const double s = eval(list[j], -1.0, step);
+        if (s > bsample)
+            bsample = s, bj = j;
+    }
+    double bs = eval(list[bj], -1.0, 1);
+    for (int j = 0; j < nl; ++j) {
+        if (j == bj)
+            continue;
+        const double s = eval(list[j], bs, 1);
+        if (s > bs || (s == bs && j < bj))
+            bs = s, bj = j;
+    }
+    const Quat best = list[bj];
     *score = bs;
     return best;
 }
@@ -429,7 +447,8 @@ Quat flange_frame(const Quat &x)
 
 // Solves the rotation for the pairs d.idx (signs already consistent), changing frames as needed:
 // solve, look at y0 and x0, change frames and solve again. Up to three O(m) passes.
-axyb_status search_rot(const Data &d, bool refine, Solved *s, axyb_error *err)
+// frames_only: stop before the flange-side solve (the caller only wants x, y to choose frames).
+axyb_status search_rot(const Data &d, bool refine, bool frames_only, Solved *s, axyb_error *err)
 {
     Quat w(1, 0, 0, 0);
     double score = INFINITY;
@@ -472,7 +491,7 @@ axyb_status search_rot(const Data &d, bool refine, Solved *s, axyb_error *err)
                          "zhuang: Y is a half-turn (y0 = 0, eq. 21) in every frame tried");
     // Flange frame: v maximising |scalar(x o v)| = |x . v*| over the 24-cell lines.
     Quat v = one;
-    if (!c.singular) {
+    if (!c.singular && !frames_only) {
         v = flange_frame(c.x);
         if (v.coeffs() != one.coeffs()) {
             const Core cv = core(d, w, v, refine, false);
@@ -510,7 +529,7 @@ axyb_status solve_rot(const Data &d, bool refine, Solved *s, axyb_error *err)
         for (std::size_t k = 0; k < kProbe; ++k)
             probe.idx.push_back(d.idx[k * n / kProbe]);
         Solved ps;
-        if (search_rot(probe, false, &ps, nullptr) == AXYB_OK) {
+        if (search_rot(probe, false, true, &ps, nullptr) == AXYB_OK) {
             double score = INFINITY;
             for (int i : d.idx)
                 score = std::min(score, std::fabs(d.a[i].w()));
@@ -535,7 +554,7 @@ axyb_status solve_rot(const Data &d, bool refine, Solved *s, axyb_error *err)
             }
         }
     }
-    return search_rot(d, refine, s, err);
+    return search_rot(d, refine, false, s, err);
 }
 
 } // namespace
