@@ -191,6 +191,25 @@ inline double lane_sum(const Eigen::Array2d &x)
     return x[0] + x[1];
 }
 
+// A quaternion per lane (w, x, y, z components), and the Hamilton product of two.
+struct L4 {
+    Eigen::Array2d c[4];
+};
+
+inline L4 splat4(const Quat &q)
+{
+    return L4{{Eigen::Array2d::Constant(q.w()), Eigen::Array2d::Constant(q.x()),
+               Eigen::Array2d::Constant(q.y()), Eigen::Array2d::Constant(q.z())}};
+}
+
+inline L4 lanes_mul(const L4 &p, const L4 &q)
+{
+    const Eigen::Array2d &p0 = p.c[0], &p1 = p.c[1], &p2 = p.c[2], &p3 = p.c[3];
+    const Eigen::Array2d &q0 = q.c[0], &q1 = q.c[1], &q2 = q.c[2], &q3 = q.c[3];
+    return L4{{p0 * q0 - p1 * q1 - p2 * q2 - p3 * q3, p0 * q1 + p1 * q0 + p2 * q3 - p3 * q2,
+               p0 * q2 - p1 * q3 + p2 * q0 + p3 * q1, p0 * q3 + p1 * q2 - p2 * q1 + p3 * q0}};
+}
+
 // (22)-(24) for the pairs d.idx in the world frame w and the flange frame v (b'_i = b_i o v).
 // `refine`: one step of iterative refinement (the final solve; the first estimate that only settles
 // signs does without). `early`: return right after the first least-squares solve when y0 <
@@ -222,9 +241,7 @@ Core core(const Data &d, const Quat &w, const Quat &v, bool refine, bool early)
     sums_zero(&s1);
     // The changes of frame, a' = w o a and b' = b o v, are done in the lanes too (w and v are
     // the same for every pair).
-    const L2 w0 = L2::Constant(w.w()), w1 = L2::Constant(w.x()), w2 = L2::Constant(w.y()),
-             w3 = L2::Constant(w.z()), v0 = L2::Constant(v.w()), v1 = L2::Constant(v.x()),
-             v2 = L2::Constant(v.y()), v3 = L2::Constant(v.z());
+    const L4 wl = splat4(w), vl = splat4(v);
     L2 min_a0 = L2::Constant(INFINITY);
     for (std::size_t b0 = 0; b0 < n; b0 += kBlock) {
         const std::size_t nb = std::min(kBlock, n - b0);
@@ -236,22 +253,14 @@ Core core(const Data &d, const Quat &w, const Quat &v, bool refine, bool early)
         }
         std::size_t k = 0;
         for (; k + 1 < nb; k += 2) {
-            L2 aw = M2(q[0] + k), ax = M2(q[1] + k), ay = M2(q[2] + k), az = M2(q[3] + k);
-            L2 bw = M2(q[4] + k), bx = M2(q[5] + k), by = M2(q[6] + k), bz = M2(q[7] + k);
-            if (!ident) { // w o a
-                const L2 pw = w0 * aw - w1 * ax - w2 * ay - w3 * az;
-                const L2 px = w0 * ax + w1 * aw + w2 * az - w3 * ay;
-                const L2 py = w0 * ay + w2 * aw + w3 * ax - w1 * az;
-                const L2 pz = w0 * az + w3 * aw + w1 * ay - w2 * ax;
-                aw = pw, ax = px, ay = py, az = pz;
-            }
-            if (!vident) { // b o v
-                const L2 pw = bw * v0 - bx * v1 - by * v2 - bz * v3;
-                const L2 px = bw * v1 + bx * v0 + by * v3 - bz * v2;
-                const L2 py = bw * v2 + by * v0 + bz * v1 - bx * v3;
-                const L2 pz = bw * v3 + bz * v0 + bx * v2 - by * v1;
-                bw = pw, bx = px, by = py, bz = pz;
-            }
+            L4 a = {M2(q[0] + k), M2(q[1] + k), M2(q[2] + k), M2(q[3] + k)};
+            L4 b = {M2(q[4] + k), M2(q[5] + k), M2(q[6] + k), M2(q[7] + k)};
+            if (!ident)
+                a = lanes_mul(wl, a); // w o a
+            if (!vident)
+                b = lanes_mul(b, vl); // b o v
+            const L2 &aw = a.c[0], &ax = a.c[1], &ay = a.c[2], &az = a.c[3];
+            const L2 &bw = b.c[0], &bx = b.c[1], &by = b.c[2], &bz = b.c[3];
             min_a0 = min_a0.min(aw.abs());
             sums_add<L2>(aw, ax, ay, az, bw, bx, by, bz, &s2);
         }
@@ -427,6 +436,23 @@ struct Solved {
     Quat w, v; // the world and flange frames of the solve
 };
 
+// A solve in the world frame w and the flange frame v, back in the original frames.
+Solved solved_from(const Core &c, const Quat &w, const Quat &v)
+{
+    const Quat one(1, 0, 0, 0);
+    Solved s;
+    s.x = c.x * v.conjugate(); // X = X' V^T
+    s.y = w.conjugate() * c.y; // Y = W^T Y'
+    s.sv_min = c.sv_min;
+    s.sv_max = c.sv_max;
+    s.min_a0 = c.min_a0;
+    s.abs_y0 = std::fabs(c.y0);
+    s.frame_changed = w.coeffs() != one.coeffs() || v.coeffs() != one.coeffs();
+    s.w = w;
+    s.v = v;
+    return s;
+}
+
 // The 24-cell line v maximising |scalar(x o v)| (>= 0.5 for every x); identity when |x0| is
 // already above kFlangeTol.
 Quat flange_frame(const Quat &x)
@@ -501,15 +527,7 @@ axyb_status search_rot(const Data &d, bool refine, bool frames_only, Solved *s, 
                 v = one;
         }
     }
-    s->x = c.x * v.conjugate(); // X = X' V^T
-    s->y = w.conjugate() * c.y; // Y = W^T Y'
-    s->sv_min = c.sv_min;
-    s->sv_max = c.sv_max;
-    s->min_a0 = c.min_a0;
-    s->abs_y0 = std::fabs(c.y0);
-    s->frame_changed = w.coeffs() != one.coeffs() || v.coeffs() != one.coeffs();
-    s->w = w;
-    s->v = v;
+    *s = solved_from(c, w, v);
     return AXYB_OK;
 }
 
@@ -540,16 +558,7 @@ axyb_status solve_rot(const Data &d, bool refine, Solved *s, axyb_error *err)
             const Core c = core(d, w, v, refine, false);
             if (score > 1e-12 && !c.singular && c.y0 >= 0.5 * kWorldTol &&
                 std::fabs(c.x.w()) >= 0.5 * kFlangeTol) {
-                const Quat one(1, 0, 0, 0);
-                s->x = c.x * v.conjugate();
-                s->y = w.conjugate() * c.y;
-                s->sv_min = c.sv_min;
-                s->sv_max = c.sv_max;
-                s->min_a0 = c.min_a0;
-                s->abs_y0 = std::fabs(c.y0);
-                s->frame_changed = w.coeffs() != one.coeffs() || v.coeffs() != one.coeffs();
-                s->w = w;
-                s->v = v;
+                *s = solved_from(c, w, v);
                 return AXYB_OK;
             }
         }

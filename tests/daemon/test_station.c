@@ -172,6 +172,15 @@ typedef struct collected {
     int n;
 } collected;
 
+/* Event e is a rejection for `reason` whose message contains `needle`. */
+static void assert_rejected(const station_event *e, int reason, const char *needle)
+{
+    assert_int_equal(e->kind, STATION_EVENT_REJECTED);
+    assert_int_equal(e->reason, reason);
+    if (strstr(e->message, needle) == NULL)
+        fail_msg("rejection message '%s' lacks '%s'", e->message, needle);
+}
+
 static void drain(station *st, collected *c)
 {
     station_event e;
@@ -280,9 +289,7 @@ static void test_hidden_tracker_rejected(void **state)
     run_in_order(st, &s, 3 * period(&s), 250, 200, &c);
     assert_int_equal(c.n, 3);
     assert_int_equal(c.ev[0].kind, STATION_EVENT_PAIR);
-    assert_int_equal(c.ev[1].kind, STATION_EVENT_REJECTED);
-    assert_int_equal(c.ev[1].reason, STATION_REJECT_HIDDEN);
-    assert_non_null(strstr(c.ev[1].message, "tracker hidden"));
+    assert_rejected(&c.ev[1], STATION_REJECT_HIDDEN, "tracker hidden");
     assert_int_equal(c.ev[2].kind, STATION_EVENT_PAIR);
     station_stats ss;
     station_get_stats(st, &ss);
@@ -324,9 +331,7 @@ static void test_tracker_moved_rejected(void **state)
     collected c = {0};
     run_in_order(st, &s, 4 * period(&s), 250, 200, &c);
     assert_int_equal(c.n, 4);
-    assert_int_equal(c.ev[2].kind, STATION_EVENT_REJECTED);
-    assert_int_equal(c.ev[2].reason, STATION_REJECT_MOVED);
-    assert_non_null(strstr(c.ev[2].message, "position spread"));
+    assert_rejected(&c.ev[2], STATION_REJECT_MOVED, "position spread");
     assert_int_equal(c.ev[3].kind, STATION_EVENT_PAIR);
     station_stats ss;
     station_get_stats(st, &ss);
@@ -352,9 +357,7 @@ static void test_creeping_robot_rejected(void **state)
     run_in_order(st, &s, 3 * period(&s), 250, 200, &c);
     assert_int_equal(c.n, 3);
     assert_int_equal(c.ev[0].kind, STATION_EVENT_PAIR);
-    assert_int_equal(c.ev[1].kind, STATION_EVENT_REJECTED);
-    assert_int_equal(c.ev[1].reason, STATION_REJECT_MOVING);
-    assert_non_null(strstr(c.ev[1].message, "robot moved: joints crept"));
+    assert_rejected(&c.ev[1], STATION_REJECT_MOVING, "robot moved: joints crept");
     assert_int_equal(c.ev[2].kind, STATION_EVENT_PAIR);
     station_stats ss;
     station_get_stats(st, &ss);
@@ -390,10 +393,8 @@ static void test_creep_below_still_threshold_rejected(void **state)
     assert_int_equal(ss.pairs, 2);
     assert_true(ss.rejected >= 1);
     assert_int_equal(ss.rejected, ss.rejected_moved);
-    for (int i = 1; i < c.n - 1; i++) {
-        assert_int_equal(c.ev[i].kind, STATION_EVENT_REJECTED);
-        assert_non_null(strstr(c.ev[i].message, "tracker moved"));
-    }
+    for (int i = 1; i < c.n - 1; i++)
+        assert_rejected(&c.ev[i], STATION_REJECT_MOVED, "tracker moved");
     station_destroy(st);
 }
 
