@@ -79,7 +79,7 @@ int main(int argc, char **argv)
     }
     const Stat sp =
         time_it(reps, [&] { axyb::prepare_pairs(pairs.data(), m, AXYB_ROT_TOL, &prep, &err); });
-    const Stat sc = time_it(reps, [&] { axyb::check_pairs(pairs.data(), m, prep, &diag, &err); });
+    const Stat sc = time_it(reps, [&] { axyb::check_pairs(m, prep, &diag, &err); });
     const axyb_method methods[3] = {AXYB_METHOD_ZHUANG, AXYB_METHOD_SHAH, AXYB_METHOD_LI};
     Stat own[3], all[3];
     for (int k = 0; k < 3; ++k) {

@@ -218,10 +218,9 @@ axyb_status prepare_pairs(const axyb_pair *pairs, std::size_t m, double tol, Pre
     return AXYB_OK;
 }
 
-axyb_status check_pairs(const axyb_pair *pairs, std::size_t m, const Prepared &prep,
-                        axyb_diagnostics *diag, axyb_error *err)
+axyb_status check_pairs(std::size_t m, const Prepared &prep, axyb_diagnostics *diag,
+                        axyb_error *err)
 {
-    (void)pairs;
     axyb_diagnostics &d = *diag;
     d.pairs = (int)m;
     d.degenerate = 0;

@@ -132,8 +132,8 @@ axyb_status shah_rotations(const axyb_pair *pairs, std::size_t m, Mat3 *RX, Mat3
 axyb_status prepare_pairs(const axyb_pair *pairs, std::size_t m, double tol, Prepared *prep,
                           axyb_error *err);
 // The uniqueness checks on prepared pairs.
-axyb_status check_pairs(const axyb_pair *pairs, std::size_t m, const Prepared &prep,
-                        axyb_diagnostics *diag, axyb_error *err);
+axyb_status check_pairs(std::size_t m, const Prepared &prep, axyb_diagnostics *diag,
+                        axyb_error *err);
 
 // Relative thresholds below which a system's smallest/largest singular value ratio counts as
 // rank deficient (degenerate) or as badly conditioned (a warning). Singular values computed

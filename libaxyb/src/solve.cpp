@@ -333,7 +333,7 @@ axyb_status axyb_check(const axyb_pair *pairs, size_t m, double tol, axyb_diagno
                           err ? err->message : "bad input");
             return s;
         }
-        return check_pairs(pairs, m, prep, diag, err);
+        return check_pairs(m, prep, diag, err);
     } catch (const std::bad_alloc &) {
         return set_error(err, AXYB_ENOMEM, -1, "out of memory");
     } catch (...) {
@@ -370,7 +370,7 @@ axyb_status axyb_solve(const axyb_pair *pairs, size_t m, const axyb_options *opt
                           err ? err->message : "bad input");
             return s;
         }
-        s = check_pairs(pairs, m, prep, &result->diag, err);
+        s = check_pairs(m, prep, &result->diag, err);
         if (s != AXYB_OK)
             return s;
         switch (opt->method) {

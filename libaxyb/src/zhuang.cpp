@@ -219,8 +219,6 @@ Core core(const Data &d, const Quat &w, const Quat &v, bool refine, bool early)
     Core out;
     Mat6 N = Mat6::Zero();
     Vec6 h = Vec6::Zero();
-    Eigen::Matrix<double, 3, 6> G;
-    Vec3 c;
     out.min_a0 = INFINITY;
     // Most solves run in the original frame: w o a_i = a_i then, no product needed.
     const bool ident = w.coeffs() == Quat(1, 0, 0, 0).coeffs();
@@ -345,6 +343,8 @@ Core core(const Data &d, const Quat &w, const Quat &v, bool refine, bool early)
     // unrefined w.
     const double s17 = sa.dot(xu) + sb0 * y0u - sb.dot(yu);
     if (refine) {
+        Eigen::Matrix<double, 3, 6> G;
+        Vec3 c;
         Vec6 hr = Vec6::Zero();
         for (int i : d.idx) {
             const Quat ap = ident ? d.a[i] : w * d.a[i];
