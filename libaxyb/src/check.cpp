@@ -63,6 +63,19 @@ struct Rel {
     bool half;   // beta within kAngleEps of pi
 };
 
+// The relative rotations of check_pairs. Not a std::vector: its value-initialisation of every
+// element cost more than the loop that fills them (measured with callgrind).
+struct Rels {
+    std::unique_ptr<Rel[]> p;
+    std::size_t n;
+    explicit Rels(std::size_t count) : p(new Rel[count]), n(count) {}
+    Rel &operator[](std::size_t i) { return p[i]; }
+    Rel *begin() { return p.get(); }
+    Rel *end() { return p.get() + n; }
+    const Rel *begin() const { return p.get(); }
+    const Rel *end() const { return p.get() + n; }
+};
+
 // sin^2 of the angle between the lines of unit u and v: monotone on [0, pi/2] and, through the
 // cross product, accurate for small angles; cheaper than an atan2 per comparison.
 double line_key(const Vec3 &u, const Vec3 &v)
@@ -73,7 +86,7 @@ double line_key(const Vec3 &u, const Vec3 &v)
 // A half-turn ambiguity about u: every relative rotation is about u, or a half-turn about an axis
 // perpendicular to u, and at least one is the latter. Then Rot(u, pi) commutes with all of them
 // and X, Y have a second solution (the discrete case of Thm 3.2).
-bool half_turn_ambiguity(const std::vector<Rel> &rel, const Vec3 &u)
+bool half_turn_ambiguity(const Rels &rel, const Vec3 &u)
 {
     bool any_perp = false;
     for (const Rel &r : rel) {
@@ -91,7 +104,7 @@ bool half_turn_ambiguity(const std::vector<Rel> &rel, const Vec3 &u)
     return any_perp;
 }
 
-int count_distinct(const std::vector<Eigen::Quaterniond> &qa)
+__attribute__((noinline)) int count_distinct(const std::vector<Eigen::Quaterniond> &qa)
 {
     // Sort key: |q . d| for a fixed generic unit d, the same for q and -q (one rotation), and
     // within kAngleEps / 2 for two rotations within kAngleEps (their quaternions, signs aligned,
@@ -160,6 +173,37 @@ inline double rotation_deviation(const double *r, double *f)
     return std::max(std::max(a, b), std::fabs(det));
 }
 
+// The sum of the squares of the deviations of rotation_deviation.
+inline double rotation_sq_deviation(const double *r)
+{
+    const double n0 = r[0] * r[0] + r[3] * r[3] + r[6] * r[6] - 1.0;
+    const double n1 = r[1] * r[1] + r[4] * r[4] + r[7] * r[7] - 1.0;
+    const double n2 = r[2] * r[2] + r[5] * r[5] + r[8] * r[8] - 1.0;
+    const double d01 = r[0] * r[1] + r[3] * r[4] + r[6] * r[7];
+    const double d02 = r[0] * r[2] + r[3] * r[5] + r[6] * r[8];
+    const double d12 = r[1] * r[2] + r[4] * r[5] + r[7] * r[8];
+    const double det = r[0] * (r[4] * r[8] - r[5] * r[7]) - r[1] * (r[3] * r[8] - r[5] * r[6]) +
+                       r[2] * (r[3] * r[7] - r[4] * r[6]) - 1.0;
+    return n0 * n0 + n1 * n1 + n2 * n2 + d01 * d01 + d02 * d02 + d12 * d12 + det * det;
+}
+
+// The exact test of one pair: every entry finite, sigmas >= 0, both rotations within tol.
+bool pair_valid(const axyb_pair &p, double tol)
+{
+    double f;
+    for (int k = 0; k < 3; ++k)
+        if (!std::isfinite(p.A.t[k]) || !std::isfinite(p.B.t[k]))
+            return false;
+    if (!(p.sigma_rot >= 0.0 && std::isfinite(p.sigma_rot)) ||
+        !(p.sigma_pos >= 0.0 && std::isfinite(p.sigma_pos)))
+        return false;
+    const double ea = rotation_deviation(p.A.R, &f);
+    if (!(f - f == 0.0) || !(ea <= tol))
+        return false;
+    const double eb = rotation_deviation(p.B.R, &f);
+    return f - f == 0.0 && eb <= tol;
+}
+
 // The error of a pair that failed the fast test of prepare_pairs, naming the first cause.
 axyb_status pair_error(const axyb_pair &p, std::size_t i, double tol, axyb_error *err)
 {
@@ -200,16 +244,21 @@ axyb_status prepare_pairs(const axyb_pair *pairs, std::size_t m, double tol, Pre
     prep->qa.resize(m);
     prep->qb.resize(m);
     Mat3 S = Mat3::Zero();
+    // The fast test is the sum of the squared deviations below tol^2: it implies every
+    // |deviation| <= tol, and a NaN or infinity anywhere in R makes it fail (strictly below, so
+    // an infinite sum fails even for an infinite tol). Only a pair that fails it, or may have a
+    // non-finite translation or a bad sigma, gets the exact test, which decides.
+    const double tol2 = tol * tol;
     for (std::size_t i = 0; i < m; ++i) {
         const axyb_pair &p = pairs[i];
-        double fa, fb;
-        const double e = std::max(rotation_deviation(p.A.R, &fa), rotation_deviation(p.B.R, &fb));
-        // Every non-finite input makes f non-finite (f - f is NaN then); NaN fails e <= tol too.
-        const double f = fa + fb + (p.sigma_rot - p.sigma_rot) + (p.sigma_pos - p.sigma_pos) +
-                         (p.A.t[0] - p.A.t[0]) + (p.A.t[1] - p.A.t[1]) + (p.A.t[2] - p.A.t[2]) +
-                         (p.B.t[0] - p.B.t[0]) + (p.B.t[1] - p.B.t[1]) + (p.B.t[2] - p.B.t[2]);
-        if (!(e <= tol) || !(f - f == 0.0) || p.sigma_rot < 0.0 || p.sigma_pos < 0.0)
-            return pair_error(p, i, tol, err);
+        const double ss = rotation_sq_deviation(p.A.R) + rotation_sq_deviation(p.B.R);
+        // Not finite when some term is not (f - f is NaN then); an overflow of finite terms
+        // only sends the pair to the exact test.
+        const double f = p.sigma_rot + p.sigma_pos + p.A.t[0] + p.A.t[1] + p.A.t[2] + p.B.t[0] +
+                         p.B.t[1] + p.B.t[2];
+        if (!(ss < tol2) || !(f - f == 0.0) || p.sigma_rot < 0.0 || p.sigma_pos < 0.0)
+            if (!pair_valid(p, tol))
+                return pair_error(p, i, tol, err);
         S += Mat3RowCMap(p.A.R);
         prep->qa[i] = quat_from_rows(p.A.R);
         prep->qb[i] = quat_from_rows(p.B.R);
@@ -231,7 +280,7 @@ axyb_status check_pairs(std::size_t m, const Prepared &prep, axyb_diagnostics *d
     // Relative rotations to pair 0, (27a). beta = 2 atan2(|v|, |w|) is monotone in
     // |v| / (|v| + |w|), so only the extremes need an atan2; "moving" and "half" compare |v| and
     // |w| against tan(kAngleEps / 2).
-    std::vector<Rel> rel(m > 0 ? m - 1 : 0);
+    Rels rel(m > 0 ? m - 1 : 0);
     const double te = std::tan(0.5 * kAngleEps);
     const Eigen::Quaterniond a0c = m ? q[0].conjugate() : Eigen::Quaterniond(1, 0, 0, 0);
     int moving = 0;

@@ -168,8 +168,12 @@ inline void sums_add(const T &a0, const T &ax, const T &ay, const T &az, const T
     // The left block P = a0 I + Omega(a) + a a^T / a0 of (14) is (R(a) + I) / (2 a0), so
     // P^T P = (2I + R + R^T) / (4 a0^2) = I + (a / a0)(a / a0)^T for a unit a: one product per
     // entry (the I is added once, by the caller), and no cancellation of 1/a0^2-sized terms.
+    // Unrolled by request: GCC keeps these loops for T = Array2d, and g then lives in memory
+    // (measured: ~40% of the pass's instructions were loop control, loads and stores).
     int e = 0;
+#pragma GCC unroll 6
     for (int k = 0; k < 6; ++k) {
+#pragma GCC unroll 6
         for (int j = k; j < 6; ++j, ++e) {
             if (j < 3)
                 s->N[e] += ar[j] * ar[k];
@@ -374,59 +378,75 @@ std::vector<Quat> candidates()
     return c;
 }
 
+// min_i |scalar(w o a_i)| over the pairs for the 12 candidates at once, in one pass. For the
+// 24-cell lines, scalar(w o a) = w0 a0 - w.a is |a0|, |a1|, |a2|, |a3| for 1, i, j, k, and
+// |a0 -/+ a1 -/+ a2 -/+ a3| / 2 for the eight (1 +-i +-j +-k) / 2, in candidates() order (bit 0
+// of the index flips the sign of the i term, bit 1 of j, bit 2 of k): eight sums of
+// e = a0 - a1, f = a0 + a1, g = a2 + a3, h = a2 - a3. Scalar on purpose: packing the sums into
+// two-lane registers made GCC build them through the stack, and the stalled loads cost more
+// than the arithmetic saved (measured).
+void candidate_minima(const Data &d, double out[12])
+{
+    double m[12];
+    for (double &x : m)
+        x = INFINITY;
+    for (int i : d.idx) {
+        const Quat &q = d.a[i];
+        const double a0 = q.w(), a1 = q.x(), a2 = q.y(), a3 = q.z();
+        const double e = a0 - a1, f = a0 + a1, g = a2 + a3, h = a2 - a3;
+        const double v[12] = {a0,    a1,    a2,    a3,    e - g, f - g,
+                              e + h, f + h, e - h, f - h, e + g, f + g};
+#pragma GCC unroll 12
+        for (int k = 0; k < 12; ++k)
+            m[k] = std::min(m[k], std::fabs(v[k]));
+    }
+    for (int k = 0; k < 12; ++k)
+        out[k] = k < 4 ? m[k] : 0.5 * m[k]; // exact
+}
+
 // The frame for the world side. With y known (an estimate), only candidates with |scalar(w o y)|
 // >= kWorldTol count (the 24-cell always has one >= 0.5); among them, the one maximising
-// min_i |scalar(w o a_i)|. `current` wins ties. *score: that minimum over the pairs. y0 comes
-// first because it conditions the whole system, while a small a0 only weights its own pair
-// (and at m = 1000 some a0 is small in every frame).
+// min_i |scalar(w o a_i)|. `current` wins ties, then the earlier candidate. *score: that minimum
+// over the pairs. y0 comes first because it conditions the whole system, while a small a0 only
+// weights its own pair (and at m = 1000 some a0 is small in every frame).
 Quat best_frame(const Data &d, const Quat &current, const Quat *y, double *score)
 {
     auto y_ok = [y](const Quat &w) {
         return y == nullptr || std::fabs(w.w() * y->w() - w.vec().dot(y->vec())) >= kWorldTol;
     };
-    // min over the pairs (every step-th), abandoned as soon as it falls below `floor`
-    auto eval = [&](const Quat &w, double floor, std::size_t step) {
-        double s = INFINITY;
-        for (std::size_t k = 0; k < d.idx.size(); k += step) {
-            const Quat &a = d.a[d.idx[k]];
-            s = std::min(s, std::fabs(w.w() * a.w() - w.vec().dot(a.vec())));
-            if (s < floor)
-                break;
+    const std::vector<Quat> cand = candidates();
+    double mins[12];
+    candidate_minima(d, mins);
+    // `current` is the identity or a candidate (search_rot and solve_rot only pass those); its
+    // minimum is then known. Otherwise it is scanned.
+    int cur = -1;
+    for (int j = 0; j < 12; ++j)
+        if (cand[(std::size_t)j].coeffs() == current.coeffs())
+            cur = j;
+    double best = -1.0;
+    int bj = -1;
+    if (y_ok(current)) {
+        if (cur >= 0) {
+            best = mins[cur];
+        } else {
+            best = INFINITY;
+            for (int i : d.idx)
+                best = std::min(
+                    best, std::fabs(current.w() * d.a[i].w() - current.vec().dot(d.a[i].vec())));
         }
-        return s;
-    };
-    // The frames in the order that settles ties: `current` first, then the candidates.
-    Quat list[13];
-    int nl = 0;
-    if (y_ok(current))
-        list[nl++] = current;
-    for (const Quat &w : candidates())
-        if (y_ok(w))
-            list[nl++] = w;
-    if (nl == 0) // no candidate meets kWorldTol (only for a y estimate that is not unit)
+        bj = cur; // -1: current itself
+    }
+    bool any = bj >= 0 || best >= 0.0;
+    for (int j = 0; j < 12; ++j)
+        if (y_ok(cand[(std::size_t)j]) && mins[j] > best) {
+            best = mins[j];
+            bj = j;
+            any = true;
+        }
+    if (!any) // no candidate meets kWorldTol (only for a y estimate that is not unit)
         return best_frame(d, current, nullptr, score);
-    // The frame that looks best on a sample of the pairs is scanned in full first: its minimum
-    // is then a tight floor and the others are abandoned early. The choice is the same as
-    // scanning in list order (largest minimum, the first of equal ones).
-    const std::size_t step = std::max<std::size_t>(1, d.idx.size() / 32);
-    int bj = 0;
-    double bsample = -1.0;
-    for (int j = 0; j < nl; ++j) {
-        const double s = eval(list[j], -1.0, step);
-        if (s > bsample)
-            bsample = s, bj = j;
-    }
-    double bs = eval(list[bj], -1.0, 1);
-    for (int j = 0; j < nl; ++j) {
-        if (j == bj)
-            continue;
-        const double s = eval(list[j], bs, 1);
-        if (s > bs || (s == bs && j < bj))
-            bs = s, bj = j;
-    }
-    const Quat best = list[bj];
-    *score = bs;
-    return best;
+    *score = best;
+    return bj >= 0 ? cand[(std::size_t)bj] : current;
 }
 
 struct Solved {
