@@ -363,6 +363,20 @@ static void test_invalid_input(void **state)
     assert_int_equal(axyb_solve(q, 10, &opt, &res, NULL, &err), AXYB_EINPUT);
     opt.tol = 1e-5;
     assert_int_equal(axyb_solve(q, 10, &opt, &res, NULL, &err), AXYB_OK);
+    /* every deviation within 7e-6, but not their root sum of squares (9.2e-6): the fast test
+     * fails and the exact one accepts; 5.5e-6 is below the det deviation */
+    opt.tol = 7e-6;
+    assert_int_equal(axyb_solve(q, 10, &opt, &res, NULL, &err), AXYB_OK);
+    opt.tol = 5.5e-6;
+    assert_int_equal(axyb_solve(q, 10, &opt, &res, NULL, &err), AXYB_EINPUT);
+    assert_int_equal(err.index, 5);
+
+    /* an infinite entry fails even against an infinite tolerance */
+    memcpy(q, p, sizeof p);
+    q[2].A.R[1] = INFINITY;
+    axyb_diagnostics diag;
+    assert_int_equal(axyb_check(q, 10, INFINITY, &diag, &err), AXYB_EINPUT);
+    assert_int_equal(err.index, 2);
 
     /* bad arguments */
     assert_int_equal(axyb_solve(NULL, 3, &opt, &res, NULL, &err), AXYB_EINVAL);
