@@ -173,18 +173,21 @@ inline double rotation_deviation(const double *r, double *f)
     return std::max(std::max(a, b), std::fabs(det));
 }
 
-// The sum of the squares of the deviations of rotation_deviation.
-inline double rotation_sq_deviation(const double *r)
+// The fast test's measure of a rotation's deviation: with columns c0, c1, c2, the sum of
+// squares of |c0|^2 - 1, |c1|^2 - 1, c0.c1 and the components of r = c2 - c0 x c1. Below tau^2
+// it bounds every entry of R^T R - I and det R - 1 by 4 tau + 5 tau^2: c0.c2 = c0.r,
+// |c2|^2 - 1 = |c0 x c1|^2 - 1 + 2 (c0 x c1).r + |r|^2 with |c0 x c1|^2 = |c0|^2 |c1|^2 -
+// (c0.c1)^2, det R = (c0 x c1).c2 = |c0 x c1|^2 + (c0 x c1).r. It costs about half of the
+// exact test (6 dot products and a determinant).
+inline double rotation_fast_deviation(const double *r)
 {
     const double n0 = r[0] * r[0] + r[3] * r[3] + r[6] * r[6] - 1.0;
     const double n1 = r[1] * r[1] + r[4] * r[4] + r[7] * r[7] - 1.0;
-    const double n2 = r[2] * r[2] + r[5] * r[5] + r[8] * r[8] - 1.0;
     const double d01 = r[0] * r[1] + r[3] * r[4] + r[6] * r[7];
-    const double d02 = r[0] * r[2] + r[3] * r[5] + r[6] * r[8];
-    const double d12 = r[1] * r[2] + r[4] * r[5] + r[7] * r[8];
-    const double det = r[0] * (r[4] * r[8] - r[5] * r[7]) - r[1] * (r[3] * r[8] - r[5] * r[6]) +
-                       r[2] * (r[3] * r[7] - r[4] * r[6]) - 1.0;
-    return n0 * n0 + n1 * n1 + n2 * n2 + d01 * d01 + d02 * d02 + d12 * d12 + det * det;
+    const double x = r[2] - (r[3] * r[7] - r[6] * r[4]);
+    const double y = r[5] - (r[6] * r[1] - r[0] * r[7]);
+    const double z = r[8] - (r[0] * r[4] - r[3] * r[1]);
+    return n0 * n0 + n1 * n1 + d01 * d01 + x * x + y * y + z * z;
 }
 
 // The exact test of one pair: every entry finite, sigmas >= 0, both rotations within tol.
@@ -244,24 +247,25 @@ axyb_status prepare_pairs(const axyb_pair *pairs, std::size_t m, double tol, Pre
     prep->qa.resize(m);
     prep->qb.resize(m);
     Mat3 S = Mat3::Zero();
-    // The fast test is the sum of the squared deviations below tol^2: it implies every
-    // |deviation| <= tol, and a NaN or infinity anywhere in R makes it fail (strictly below, so
-    // an infinite sum fails even for an infinite tol). Only a pair that fails it, or may have a
-    // non-finite translation or a bad sigma, gets the exact test, which decides.
-    const double tol2 = tol * tol;
+    // The fast test (rotation_fast_deviation below tau^2, tau = min(tol, 1) / 5, so that
+    // 4 tau + 5 tau^2 <= tol) implies the exact one, and a NaN or infinity anywhere in R makes
+    // it fail. Only a pair that fails it, or may have a non-finite translation or a bad sigma,
+    // gets the exact test, which decides.
+    const double tau = std::min(tol, 1.0) / 5.0, tau2 = tau * tau;
+    Eigen::Quaterniond *qa = prep->qa.data(), *qb = prep->qb.data();
     for (std::size_t i = 0; i < m; ++i) {
         const axyb_pair &p = pairs[i];
-        const double ss = rotation_sq_deviation(p.A.R) + rotation_sq_deviation(p.B.R);
+        const double ss = rotation_fast_deviation(p.A.R) + rotation_fast_deviation(p.B.R);
         // Not finite when some term is not (f - f is NaN then); an overflow of finite terms
         // only sends the pair to the exact test.
         const double f = p.sigma_rot + p.sigma_pos + p.A.t[0] + p.A.t[1] + p.A.t[2] + p.B.t[0] +
                          p.B.t[1] + p.B.t[2];
-        if (!(ss < tol2) || !(f - f == 0.0) || p.sigma_rot < 0.0 || p.sigma_pos < 0.0)
+        if (!(ss < tau2) || !(f - f == 0.0) || p.sigma_rot < 0.0 || p.sigma_pos < 0.0)
             if (!pair_valid(p, tol))
                 return pair_error(p, i, tol, err);
         S += Mat3RowCMap(p.A.R);
-        prep->qa[i] = quat_from_rows(p.A.R);
-        prep->qb[i] = quat_from_rows(p.B.R);
+        qa[i] = quat_from_rows(p.A.R);
+        qb[i] = quat_from_rows(p.B.R);
     }
     prep->S = S;
     return AXYB_OK;

@@ -363,8 +363,8 @@ static void test_invalid_input(void **state)
     assert_int_equal(axyb_solve(q, 10, &opt, &res, NULL, &err), AXYB_EINPUT);
     opt.tol = 1e-5;
     assert_int_equal(axyb_solve(q, 10, &opt, &res, NULL, &err), AXYB_OK);
-    /* every deviation within 7e-6, but not their root sum of squares (9.2e-6): the fast test
-     * fails and the exact one accepts; 5.5e-6 is below the det deviation */
+    /* every deviation within 7e-6: the exact test accepts what the fast one (deviations below
+     * tol / 5) sends to it; 5.5e-6 is below the det deviation */
     opt.tol = 7e-6;
     assert_int_equal(axyb_solve(q, 10, &opt, &res, NULL, &err), AXYB_OK);
     opt.tol = 5.5e-6;
