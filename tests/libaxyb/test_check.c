@@ -186,6 +186,50 @@ static void test_half_turns_unique(void **state)
     }
 }
 
+/* The validation of axyb_check (a fast sufficient test, the exact one for the pairs it does not
+ * pass) accepts exactly what axyb_rotation_validate accepts: random perturbations of a rotation
+ * of 1/20 to 4 times the tolerance, on either side, every entry or one column. */
+static void test_validation_agrees_with_exact(void **state)
+{
+    (void)state;
+    rng g = {0x5eed0010u};
+    const double tol = 1e-6;
+    cell c;
+    cell_init(&g, &c);
+    axyb_pair p[4];
+    for (int i = 0; i < 4; ++i) {
+        double axis[3];
+        rng_unit3(&g, axis);
+        cell_pair(&g, &c, axis, rng_range(&g, 0.5, 2.5), &p[i]);
+    }
+    int accepted = 0, rejected = 0;
+    for (int trial = 0; trial < 4000; ++trial) {
+        axyb_pair q[4];
+        memcpy(q, p, sizeof p);
+        double *R = (trial & 1) ? q[2].B.R : q[2].A.R;
+        const double scale = tol * exp(rng_range(&g, log(0.05), log(4.0)));
+        const int col = (trial & 2) ? (int)(rng_uniform(&g) * 3.0) : -1;
+        for (int k = 0; k < 9; ++k)
+            if (col < 0 || k % 3 == col)
+                R[k] += scale * rng_range(&g, -1.0, 1.0);
+        axyb_error e1, e2;
+        axyb_diagnostics d;
+        const axyb_status exact = axyb_rotation_validate(R, tol, &e1);
+        const axyb_status got = axyb_check(q, 4, tol, &d, &e2);
+        if (exact == AXYB_OK) {
+            if (got == AXYB_EINPUT)
+                fail_msg("trial %d: rejected (%s) what the exact test accepts", trial, e2.message);
+            ++accepted;
+        } else {
+            assert_int_equal(got, AXYB_EINPUT);
+            assert_int_equal(e2.index, 2);
+            ++rejected;
+        }
+    }
+    /* both verdicts are exercised */
+    assert_true(accepted > 500 && rejected > 500);
+}
+
 static void test_good_data_diagnostics(void **state)
 {
     (void)state;
@@ -234,6 +278,7 @@ int main(void)
         cmocka_unit_test(test_half_turns),
         cmocka_unit_test(test_half_turns_unique),
         cmocka_unit_test(test_good_data_diagnostics),
+        cmocka_unit_test(test_validation_agrees_with_exact),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
