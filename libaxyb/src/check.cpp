@@ -43,7 +43,7 @@ namespace
 constexpr double kAngleEps = 1e-6;
 constexpr double kAxisEps = 1e-6;
 
-// Angle in [0, pi/2] between the lines spanned by unit vectors u and v.
+// Angle in [0, pi/2] between the lines spanned by nonzero vectors u and v (of any length).
 double line_angle(const Vec3 &u, const Vec3 &v)
 {
     return std::atan2(u.cross(v).norm(), std::fabs(u.dot(v)));
@@ -57,8 +57,9 @@ double quat_angle(const Eigen::Vector4d &p, const Eigen::Vector4d &q)
 }
 
 struct Rel {
-    Vec3 axis;   // unit (meaningful when moving)
-    double norm; // |vector part| of the relative quaternion
+    Vec3 axis;   // the vector part of the relative quaternion, not normalised (nor need it be:
+                 // the line angles below are scale-free; no sqrt and division per pair)
+    double n2;   // |axis|^2
     bool moving; // beta > kAngleEps
     bool half;   // beta within kAngleEps of pi
 };
@@ -76,11 +77,24 @@ struct Rels {
     const Rel *end() const { return p.get() + n; }
 };
 
-// sin^2 of the angle between the lines of unit u and v: monotone on [0, pi/2] and, through the
-// cross product, accurate for small angles; cheaper than an atan2 per comparison.
-double line_key(const Vec3 &u, const Vec3 &v)
+// The farthest moving axis from the line of f: the largest sin^2 of the line angle,
+// |r x f|^2 / (|r|^2 |f|^2), compared as |r x f|^2 > best |r|^2 (|f| is the same for all; a
+// division only when the best changes). Monotone on [0, pi/2] and, through the cross product,
+// accurate for small angles; cheaper than an atan2 per comparison.
+const Rel *farthest(const Rels &rel, const Vec3 &f)
 {
-    return u.cross(v).squaredNorm();
+    const Rel *far = nullptr;
+    double best = 0.0;
+    for (const Rel &r : rel) {
+        if (!r.moving)
+            continue;
+        const double c = r.axis.cross(f).squaredNorm();
+        if (c > best * r.n2) {
+            best = c / r.n2;
+            far = &r;
+        }
+    }
+    return far;
 }
 
 // A half-turn ambiguity about u: every relative rotation is about u, or a half-turn about an axis
@@ -282,40 +296,34 @@ axyb_status check_pairs(std::size_t m, const Prepared &prep, axyb_diagnostics *d
     d.distinct_rotations = count_distinct(q);
 
     // Relative rotations to pair 0, (27a). beta = 2 atan2(|v|, |w|) is monotone in
-    // |v| / (|v| + |w|), so only the extremes need an atan2; "moving" and "half" compare |v| and
-    // |w| against tan(kAngleEps / 2).
+    // |v|^2 / |w|^2, so only the extremes need an atan2; "moving" and "half" compare |v|^2 and
+    // |w|^2 against tan(kAngleEps / 2)^2. No sqrt per pair.
     Rels rel(m > 0 ? m - 1 : 0);
-    const double te = std::tan(0.5 * kAngleEps);
+    const double te = std::tan(0.5 * kAngleEps), te2 = te * te;
     const Eigen::Quaterniond a0c = m ? q[0].conjugate() : Eigen::Quaterniond(1, 0, 0, 0);
     int moving = 0;
     bool any_half = false;
-    // Extremes of beta through n / (n + w), compared by cross-multiplication (no division).
-    double nmin = 0.0, wmin = 1.0, nmax = 0.0, wmax = 1.0; // beta = 0 as the start of both
+    // Extremes of beta through n2 / w2, compared by cross-multiplication (no division).
+    double nmin = 0.0, wmin = 1.0, nmax = 0.0, wmax = 1.0; // squares; beta = 0 to start
     bool first_rel = true;
     for (std::size_t i = 1; i < m; ++i) {
         const Eigen::Quaterniond r = a0c * q[i];
-        const double n = r.vec().norm(), w = std::fabs(r.w());
+        const double n2 = r.vec().squaredNorm(), w2 = r.w() * r.w();
         Rel &x = rel[i - 1];
         x.axis = r.vec();
-        x.norm = n;
-        x.moving = n > te * w;
-        x.half = w <= te * n;
-        if (first_rel || n * (nmin + wmin) < nmin * (n + w))
-            nmin = n, wmin = w;
-        if (first_rel || n * (nmax + wmax) > nmax * (n + w))
-            nmax = n, wmax = w;
+        x.n2 = n2;
+        x.moving = n2 > te2 * w2;
+        x.half = w2 <= te2 * n2;
+        if (first_rel || n2 * wmin < nmin * w2)
+            nmin = n2, wmin = w2;
+        if (first_rel || n2 * wmax > nmax * w2)
+            nmax = n2, wmax = w2;
         first_rel = false;
         moving += x.moving;
         any_half = any_half || x.half;
     }
-    // Unit axes (only the moving ones are ever used; a division each, as one pass).
-    for (Rel &x : rel)
-        if (x.norm > 0.0)
-            x.axis *= 1.0 / x.norm;
-        else
-            x.axis = Vec3::UnitX();
-    d.min_rel_angle = m > 1 ? 2.0 * std::atan2(nmin, wmin) : 0.0;
-    d.max_rel_angle = m > 1 ? 2.0 * std::atan2(nmax, wmax) : 0.0;
+    d.min_rel_angle = m > 1 ? 2.0 * std::atan2(std::sqrt(nmin), std::sqrt(wmin)) : 0.0;
+    d.max_rel_angle = m > 1 ? 2.0 * std::atan2(std::sqrt(nmax), std::sqrt(wmax)) : 0.0;
 
     // Axis spread, two sweeps on sin^2 of the line angle; atan2 only for the result.
     d.max_axis_spread = 0.0;
@@ -326,20 +334,12 @@ axyb_status check_pairs(std::size_t m, const Prepared &prep, axyb_diagnostics *d
             break;
         }
     if (first != nullptr) {
-        const Rel *far = first;
-        double best = 0.0;
-        for (const Rel &r : rel)
-            if (r.moving && line_key(r.axis, first->axis) > best) {
-                best = line_key(r.axis, first->axis);
-                far = &r;
-            }
-        const Rel *far2 = far;
-        double best2 = 0.0;
-        for (const Rel &r : rel)
-            if (r.moving && line_key(r.axis, far->axis) > best2) {
-                best2 = line_key(r.axis, far->axis);
-                far2 = &r;
-            }
+        const Rel *far = farthest(rel, first->axis);
+        if (far == nullptr)
+            far = first;
+        const Rel *far2 = farthest(rel, far->axis);
+        if (far2 == nullptr)
+            far2 = far;
         d.max_axis_spread =
             std::max(line_angle(far->axis, first->axis), line_angle(far2->axis, far->axis));
     }
