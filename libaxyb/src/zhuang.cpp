@@ -229,13 +229,10 @@ Core core(const Data &d, const Quat &w, const Quat &v, bool refine, bool early)
     const bool vident = v.coeffs() == Quat(1, 0, 0, 0).coeffs();
     // One pass accumulates the normal equations and, since the sum of (17) is linear in
     // (x, y0, y) (sum a0 (a.x + b0 y0 - b.y) = sa.x + sb0 y0 - sb.y with sa = sum a0 a,
-    // sb0 = sum a0 b0, sb = sum a0 b), that sum too. Frame-changed quaternions, laid out component
-    // by component so that pairs 2k and 2k+1 sit in the two lanes of one load; in blocks of 64
-    // pairs on the stack (a heap buffer the size of the data would be one more allocation per
-    // solve, and with it page faults when the allocator returns the memory in between).
+    // sb0 = sum a0 b0, sb = sum a0 b), that sum too. Pairs 2k and 2k+1 sit in the two lanes of
+    // each quaternion component, loaded straight from the arrays (a copy into component-major
+    // blocks first was measured slower).
     using L2 = Eigen::Array2d;
-    using M2 = Eigen::Map<const L2>;
-    constexpr std::size_t kBlock = 64;
     const std::size_t n = d.idx.size();
     Sums<L2> s2;
     sums_zero(&s2);
@@ -245,34 +242,27 @@ Core core(const Data &d, const Quat &w, const Quat &v, bool refine, bool early)
     // the same for every pair).
     const L4 wl = splat4(w), vl = splat4(v);
     L2 min_a0 = L2::Constant(INFINITY);
-    for (std::size_t b0 = 0; b0 < n; b0 += kBlock) {
-        const std::size_t nb = std::min(kBlock, n - b0);
-        alignas(16) double q[8][kBlock];
-        for (std::size_t k = 0; k < nb; ++k) {
-            const Quat &a = d.a[d.idx[b0 + k]], &b = d.b[d.idx[b0 + k]];
-            q[0][k] = a.w(), q[1][k] = a.x(), q[2][k] = a.y(), q[3][k] = a.z();
-            q[4][k] = b.w(), q[5][k] = b.x(), q[6][k] = b.y(), q[7][k] = b.z();
-        }
-        std::size_t k = 0;
-        for (; k + 1 < nb; k += 2) {
-            L4 a = {M2(q[0] + k), M2(q[1] + k), M2(q[2] + k), M2(q[3] + k)};
-            L4 b = {M2(q[4] + k), M2(q[5] + k), M2(q[6] + k), M2(q[7] + k)};
-            if (!ident)
-                a = lanes_mul(wl, a); // w o a
-            if (!vident)
-                b = lanes_mul(b, vl); // b o v
-            const L2 &aw = a.c[0], &ax = a.c[1], &ay = a.c[2], &az = a.c[3];
-            const L2 &bw = b.c[0], &bx = b.c[1], &by = b.c[2], &bz = b.c[3];
-            min_a0 = min_a0.min(aw.abs());
-            sums_add<L2>(aw, ax, ay, az, bw, bx, by, bz, &s2);
-        }
-        if (k < nb) { // an odd last block
-            const int i = d.idx[b0 + k];
-            const Quat ap = ident ? d.a[i] : w * d.a[i];
-            const Quat bp = vident ? d.b[i] : d.b[i] * v;
-            out.min_a0 = std::min(out.min_a0, std::fabs(ap.w()));
-            sums_add<double>(ap.w(), ap.x(), ap.y(), ap.z(), bp.w(), bp.x(), bp.y(), bp.z(), &s1);
-        }
+    std::size_t j = 0; // pairs d.idx[j], d.idx[j + 1]
+    for (; j + 1 < n; j += 2) {
+        const Quat &a1 = d.a[d.idx[j]], &a2 = d.a[d.idx[j + 1]];
+        const Quat &b1 = d.b[d.idx[j]], &b2 = d.b[d.idx[j + 1]];
+        L4 a = {L2(a1.w(), a2.w()), L2(a1.x(), a2.x()), L2(a1.y(), a2.y()), L2(a1.z(), a2.z())};
+        L4 b = {L2(b1.w(), b2.w()), L2(b1.x(), b2.x()), L2(b1.y(), b2.y()), L2(b1.z(), b2.z())};
+        if (!ident)
+            a = lanes_mul(wl, a); // w o a
+        if (!vident)
+            b = lanes_mul(b, vl); // b o v
+        const L2 &aw = a.c[0], &ax = a.c[1], &ay = a.c[2], &az = a.c[3];
+        const L2 &bw = b.c[0], &bx = b.c[1], &by = b.c[2], &bz = b.c[3];
+        min_a0 = min_a0.min(aw.abs());
+        sums_add<L2>(aw, ax, ay, az, bw, bx, by, bz, &s2);
+    }
+    if (j < n) { // an odd last pair
+        const int i = d.idx[j];
+        const Quat ap = ident ? d.a[i] : w * d.a[i];
+        const Quat bp = vident ? d.b[i] : d.b[i] * v;
+        out.min_a0 = std::min(out.min_a0, std::fabs(ap.w()));
+        sums_add<double>(ap.w(), ap.x(), ap.y(), ap.z(), bp.w(), bp.x(), bp.y(), bp.z(), &s1);
     }
     out.min_a0 = std::min(out.min_a0, std::min(min_a0[0], min_a0[1]));
     int e = 0;
