@@ -118,7 +118,7 @@ bool half_turn_ambiguity(const Rels &rel, const Vec3 &u)
     return any_perp;
 }
 
-__attribute__((noinline)) int count_distinct(const std::vector<Eigen::Quaterniond> &qa)
+int count_distinct(const std::vector<Eigen::Quaterniond> &qa)
 {
     // Sort key: |q . d| for a fixed generic unit d, the same for q and -q (one rotation), and
     // within kAngleEps / 2 for two rotations within kAngleEps (their quaternions, signs aligned,
