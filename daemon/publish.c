@@ -44,7 +44,7 @@ static int reserve(axybd *d, size_t n)
 /* The policy's last run as an LCM message; its arrays point into d and r (valid until the next
  * run). */
 static void calibration_message(axybd *d, int64_t utime, axyb_calibration_t *out, double *none_d,
-                                int8_t *none_o)
+                                int8_t *none_o, int16_t *none_j)
 {
     policy_result r;
     policy_get_result(d->pol, &r);
@@ -58,6 +58,12 @@ static void calibration_message(axybd *d, int64_t utime, axyb_calibration_t *out
     out->residual_position = have ? d->msg_res_pos : none_d;
     out->residual_rotation = have ? d->msg_res_rot : none_d;
     out->outlier = have ? d->msg_outlier : none_o;
+    /* The appended feature fields (kinematics, time offset, drift) start empty, but with valid
+     * array pointers for the encoder, as above. */
+    out->kinematic_joint = none_j;
+    out->kinematic_nominal = out->kinematic_estimate = out->kinematic_std = none_d;
+    out->kinematic_identified = none_o;
+    out->drift = (char *)"";
     out->num_pairs = (int32_t)r.m;
     switch (r.status) {
     case AXYB_OK:
@@ -106,7 +112,8 @@ void publish_calibration(axybd *d)
     axyb_calibration_t msg;
     double none_d[1] = {0};
     int8_t none_o[1] = {0};
-    calibration_message(d, loop_real_us(), &msg, none_d, none_o);
+    int16_t none_j[1] = {0};
+    calibration_message(d, loop_real_us(), &msg, none_d, none_o, none_j);
     if (axyb_calibration_t_publish(d->lcm, d->cfg.calibration_channel, &msg) != 0 && !d->replay)
         daemon_set_error(d, "%s: publish failed", d->cfg.calibration_channel);
 }

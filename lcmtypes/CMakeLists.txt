@@ -1,6 +1,6 @@
 # The LCM wire contract. Bindings are generated at build time from the .lcm files and never
 # committed, so C, Java and Python always carry the same fingerprints.
-set(AXYB_LCM_TYPES tracker_pose_t joint_state_t pose_t calibration_t daemon_status_t command_t)
+set(AXYB_LCM_TYPES tracker_pose_t joint_state_t pose_t calibration_t daemon_status_t command_t guidance_t)
 set(gen ${CMAKE_CURRENT_BINARY_DIR})
 set(lcm_files "")
 set(c_sources "")
