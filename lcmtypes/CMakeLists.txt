@@ -26,6 +26,13 @@ target_link_libraries(axyb_lcmtypes PUBLIC PkgConfig::LCM)
 # the one lcm-gen 1.3.1 always trips (decode_array_cleanup ignores its pointer for fixed types).
 set_target_properties(axyb_lcmtypes PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_compile_options(axyb_lcmtypes PRIVATE -Wno-unused-parameter)
+# lcm-gen 1.3.1's decoders memcpy into lcm_malloc(0) = NULL for an empty array (memcpy(NULL, src,
+# 0)): harmless, but UBSan's nonnull-attribute check aborts on it, and every calibration message
+# has empty arrays (the kinematic ones unless the geometry is calibrated, the residuals after a
+# restore). Only the generated code is exempt; ours keeps the full check.
+if(AXYB_SANITIZE OR AXYB_FUZZ)
+  target_compile_options(axyb_lcmtypes PRIVATE -fno-sanitize=nonnull-attribute)
+endif()
 
 # The message authentication (axyb_auth.h): one implementation for axybd, the publishers and the
 # tests, over the generated types.
