@@ -99,6 +99,8 @@ void daemon_clear_error(axybd *d, int src, const char *why);
 void daemon_station_params(const config *c, station_params *p);
 void daemon_save_pairs(axybd *d);
 void daemon_save_calibration(axybd *d);
+/* After a kinematic solve: $STATE_DIRECTORY/model.ini (DH robot) or model.urdf (URDF robot). */
+void daemon_save_model(axybd *d);
 /* Runs the policy; publishes (and persists) what it gives. force_publish: publish even when not
  * ready (a command asked). */
 void daemon_solve(axybd *d, int force_publish);

@@ -344,6 +344,13 @@ static void handle_key(parser *p, const char *s, const char *k, const char *v)
             parse_double(p, k, v, 0.0, 1e6, &c->sigma_pos);
         } else if (strcmp(k, "robust") == 0) {
             parse_bool(p, k, v, &c->robust);
+        } else if (strcmp(k, "kinematics") == 0) {
+            parse_bool(p, k, v, &c->kinematics);
+        } else if (strcmp(k, "kinematics_min_pairs") == 0) {
+            /* At least 10: a 6-joint DH robot has ~30 identifiable parameters besides BASE/TOOL,
+             * 6 residuals a pair; fewer pairs than that cannot determine them. */
+            if (parse_int(p, k, v, 10, 100000, &c->kinematics_min_pairs) == 0)
+                c->kinematics_min_pairs_line = p->line;
         } else {
             goto unknown;
         }
@@ -494,6 +501,8 @@ void config_default(config *cfg)
     cfg->sigma_rot_deg = 0.0;
     cfg->sigma_pos = 0.0;
     cfg->robust = 1;
+    cfg->kinematics = 0;
+    cfg->kinematics_min_pairs = 40;
     cfg->commands_enabled = 0;
     strcpy(cfg->command_channel, "AXYB_COMMAND");
     strcpy(cfg->state_directory, "/var/lib/axyb");
@@ -531,6 +540,11 @@ int config_parse(const char *text, size_t len, config *cfg, config_errors *errs)
     if (cfg->min_pairs > cfg->max_pairs)
         error_add(errs, 0, "[solve] min_pairs (%d) exceeds max_pairs (%d)", cfg->min_pairs,
                   cfg->max_pairs);
+    if (cfg->kinematics && cfg->kinematics_min_pairs > cfg->max_pairs)
+        error_add(errs, cfg->kinematics_min_pairs_line,
+                  "kinematics_min_pairs (%d) exceeds [solve] max_pairs (%d): the kinematic "
+                  "calibration would never run",
+                  cfg->kinematics_min_pairs, cfg->max_pairs);
     cfg->model.joints = 0;
     int model_line = p->model_line;
     free(p);
@@ -655,6 +669,7 @@ int config_load(const char *path, config *cfg, config_errors *errs)
             snprintf(mpath, sizeof mpath, "%.*s/%s", dir, slash ? path : ".",
                      cfg->robot_model_file);
         }
+        snprintf(cfg->robot_model_path, sizeof cfg->robot_model_path, "%s", mpath);
         char *mtext = read_file(mpath, &len, msg, sizeof msg);
         if (mtext == NULL) {
             error_add(errs, cfg->robot_model_file_line, "model_file: %s: %s", mpath, msg);

@@ -69,6 +69,9 @@ typedef struct config {
     char robot_tip_link[64];  /* empty = the URDF's only leaf */
     double robot_length_unit; /* metres per unit of the pose data: 1e-3 (mm, default) or 1 (m) */
     axyb_robot_model model;   /* resolved by config_load (builtin or parsed file) */
+    /* model_file as config_load opened it (relative to the config's directory): the source of
+     * the calibrated model.urdf of a URDF robot. Empty for a built-in model. */
+    char robot_model_path[2 * CONFIG_STR];
 
     /* [station] */
     double settle_time;     /* s the joints must be still before a pair is taken */
@@ -88,6 +91,9 @@ typedef struct config {
     double sigma_rot_deg; /* 0 = estimate from the data */
     double sigma_pos;
     int robust;
+    int kinematics;           /* calibrate the robot's geometry too (axyb/kinematics.h) */
+    int kinematics_min_pairs; /* ... from this many (non-excluded) pairs on */
+    int kinematics_min_pairs_line;
 
     /* [commands] */
     int commands_enabled;

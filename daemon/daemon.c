@@ -15,6 +15,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "axyb/formats.h"
 #include "axybd_internal.h"
 
 #define STATUS_PERIOD_US 1000000
@@ -97,6 +98,72 @@ void daemon_save_calibration(axybd *d)
     free(json);
 }
 
+/* One calibrated model file, atomically like the other state files; 0 or -1 (last_error set). */
+static int save_model_file(axybd *d, const char *name, char *text, const char *why)
+{
+    char msg[512];
+    int rc = -1;
+    if (text == NULL)
+        daemon_set_error(d, "saving %s: %s", name, why);
+    else if (store_write_file(d->state_dir, name, text, strlen(text), 0, msg, sizeof msg) != 0)
+        daemon_set_error(d, "saving %s: %s", name, msg);
+    else
+        rc = 0;
+    free(text);
+    return rc;
+}
+
+/* After a kinematic solve: the calibrated model as model.ini (a DH robot: the INI model format,
+ * lengths in the pose data's unit) or model.urdf (a URDF robot: its model_file with the chain's
+ * joint origins calibrated). They are outputs for other tools (axyb-predict --model); the
+ * daemon itself always starts from the nominal [robot] model (daemon/README.md). */
+void daemon_save_model(axybd *d)
+{
+    policy_result r;
+    policy_get_result(d->pol, &r);
+    if (r.kin == NULL || r.outcome != POLICY_SOLVED)
+        return;
+    axyb_error e;
+    memset(&e, 0, sizeof e);
+    int rc;
+    if (r.kin->model.convention == AXYB_CHAIN_URDF) {
+        size_t len = 0;
+        char msg[512];
+        char *src = NULL;
+        const char *slash = strrchr(d->cfg.robot_model_path, '/');
+        if (slash != NULL) {
+            char dir[sizeof d->cfg.robot_model_path];
+            snprintf(dir, sizeof dir, "%.*s", (int)(slash - d->cfg.robot_model_path),
+                     d->cfg.robot_model_path);
+            src = store_read_file(dir, slash + 1, &len, msg, sizeof msg);
+        } else {
+            snprintf(msg, sizeof msg, "no model_file to calibrate");
+        }
+        if (src == NULL) {
+            /* msg names the file (store_read_file), empty when it is gone */
+            rc = save_model_file(d, "model.urdf", NULL,
+                                 msg[0] ? msg : "the source URDF (model_file) is gone");
+        } else {
+            axyb_model_options mo;
+            config_model_options(&d->cfg, &mo);
+            char *out = axyb_urdf_write_calibrated(src, len, &mo, &r.kin->model, &e);
+            rc = save_model_file(d, "model.urdf", out, e.message);
+            free(src);
+        }
+    } else {
+        char *out = axyb_model_write_ini(&r.kin->model, d->cfg.robot_length_unit, &e);
+        rc = save_model_file(d, "model.ini", out, e.message);
+    }
+    if (rc != 0) {
+        d->save_failed |= 4;
+        d->last_error_src = ERR_SAVE;
+    } else {
+        d->save_failed &= ~4;
+        if (d->save_failed == 0)
+            daemon_clear_error(d, ERR_SAVE, "model saved again");
+    }
+}
+
 /* Publishes first, then persists: the fsyncs of the state files take longer than the solve,
  * and the pair itself is saved right after (daemon_save_pairs) either way. */
 void daemon_solve(axybd *d, int force_publish)
@@ -108,7 +175,12 @@ void daemon_solve(axybd *d, int force_publish)
     if (o == POLICY_SOLVED) {
         publish_calibration(d);
         daemon_log("%s (%.1f ms)", msg, ms);
+        policy_result r;
+        policy_get_result(d->pol, &r);
+        if (r.kin_failed) /* the BASE/TOOL solve stands; say why the kinematic one did not */
+            daemon_set_error(d, "%s", r.diagnostics);
         daemon_save_calibration(d);
+        daemon_save_model(d);
     } else if (o == POLICY_NOT_READY) {
         daemon_log("%s", msg);
         if (force_publish)

@@ -5,18 +5,34 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "axyb/formats.h"
+#include "axyb/kinematics.h"
+#include "axyb/kinematics_json.h"
 
 struct policy {
     axyb_options opt;
     axyb_method configured;
     int min_pairs;
     axyb_robot_model model;
+    int kinematics;           /* [solve] kinematics */
+    int kinematics_min_pairs; /* ... from this many pairs */
+    axyb_kin_options kopt;
+    size_t kin_np; /* axyb_kin_parameter_count of the model */
 
     axyb_pair *pairs;
     axyb_residual *res;
+    axyb_kin_sample *samples; /* the same pairs as joint readings and A (kinematic solve) */
+    axyb_residual *kres;
     size_t cap, m;
+
+    /* The kinematic solve: work buffers of a run, and the last good one (swapped on success). */
+    axyb_kin_result *kin_work, *kin_good;
+    double *kcov_work, *kcov_good; /* kin_np x kin_np */
+    int good_kin;                  /* the good result is kin_good's (else BASE/TOOL only) */
+    int kin_failed;                /* the last run's kinematic solve failed */
+    double kin_ms;                 /* time of the last kinematic solve */
 
     /* The last run. */
     policy_outcome outcome;
@@ -46,6 +62,12 @@ void policy_destroy(policy *p)
     free(p->pairs);
     free(p->res);
     free(p->good_res);
+    free(p->samples);
+    free(p->kres);
+    free(p->kin_work);
+    free(p->kin_good);
+    free(p->kcov_work);
+    free(p->kcov_good);
     free(p);
 }
 
@@ -69,6 +91,29 @@ int policy_configure(policy *p, const config *cfg, char *err, size_t err_len)
     p->opt.robust = cfg->robust;
     p->min_pairs = cfg->min_pairs;
     p->model = cfg->model;
+    p->kinematics = cfg->kinematics;
+    p->kinematics_min_pairs = cfg->kinematics_min_pairs;
+    if (p->kinematics) {
+        /* The same noise handling as the BASE/TOOL solve (axyb-solve --kinematics does alike). */
+        axyb_kin_options_default(&p->kopt);
+        p->kopt.data = AXYB_KIN_POSES;
+        p->kopt.tol = p->opt.tol;
+        p->kopt.sigma_rot = p->opt.sigma_rot;
+        p->kopt.sigma_pos = p->opt.sigma_pos;
+        p->kopt.robust = p->opt.robust;
+        p->kopt.max_iterations = p->opt.max_iterations;
+        p->kin_np = axyb_kin_parameter_count(&p->model, &p->kopt);
+        p->kin_work = calloc(1, sizeof *p->kin_work);
+        p->kin_good = calloc(1, sizeof *p->kin_good);
+        p->kcov_work = calloc(p->kin_np * p->kin_np, sizeof *p->kcov_work);
+        p->kcov_good = calloc(p->kin_np * p->kin_np, sizeof *p->kcov_good);
+        if (p->kin_np == 0 || !p->kin_work || !p->kin_good || !p->kcov_work || !p->kcov_good) {
+            snprintf(err, err_len, "[solve] kinematics: %s",
+                     p->kin_np == 0 ? "the robot model has no kinematic parameters"
+                                    : "out of memory");
+            return -1;
+        }
+    }
     return 0;
 }
 
@@ -86,7 +131,13 @@ static int reserve(policy *p, size_t m)
     axyb_residual *ng = realloc(p->good_res, cap * sizeof *ng);
     if (ng)
         p->good_res = ng;
-    if (!np || !nr || !ng)
+    axyb_kin_sample *ns = realloc(p->samples, cap * sizeof *ns);
+    if (ns)
+        p->samples = ns;
+    axyb_residual *nk = realloc(p->kres, cap * sizeof *nk);
+    if (nk)
+        p->kres = nk;
+    if (!np || !nr || !ng || !ns || !nk)
         return -1;
     p->cap = cap;
     return 0;
@@ -106,8 +157,9 @@ static int pair_of(const policy *p, const station_pair *sp, axyb_pair *out, axyb
     return s == AXYB_OK ? 0 : -1;
 }
 
-static void keep_good(policy *p, const axyb_result *r, size_t m)
+static void keep_good(policy *p, const axyb_result *r, size_t m, int kin)
 {
+    p->good_kin = kin;
     p->good = *r;
     p->good_m = m;
     memcpy(p->good_res, p->res, m * sizeof *p->res);
@@ -115,10 +167,44 @@ static void keep_good(policy *p, const axyb_result *r, size_t m)
     p->restored = 0;
 }
 
+/* The kinematic calibration of the m pairs in p->samples (q) and p->pairs (A). 0 with it in
+ * kin_good (and the good result, residuals and covariance its own), or -1 with why in msg and
+ * nothing good changed. */
+static int kinematic_run(policy *p, size_t m, char *msg, size_t msg_len)
+{
+    for (size_t i = 0; i < m; i++)
+        p->samples[i].A = p->pairs[i].A;
+    axyb_error e;
+    memset(p->kin_work, 0, sizeof *p->kin_work);
+    struct timespec t0, t1;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    axyb_status s = axyb_kinematics_solve(&p->model, p->samples, m, &p->kopt, p->kin_work, p->kres,
+                                          p->kcov_work, &e);
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    p->kin_ms = (double)(t1.tv_sec - t0.tv_sec) * 1e3 + (double)(t1.tv_nsec - t0.tv_nsec) / 1e6;
+    if (s != AXYB_OK) {
+        snprintf(msg, msg_len, "%s: %.200s", axyb_status_name(s), e.message);
+        return -1;
+    }
+    axyb_result r;
+    axyb_kin_to_result(p->kin_work, p->kcov_work, &r);
+    axyb_kin_result *k = p->kin_work;
+    p->kin_work = p->kin_good;
+    p->kin_good = k;
+    double *c = p->kcov_work;
+    p->kcov_work = p->kcov_good;
+    p->kcov_good = c;
+    memcpy(p->res, p->kres, m * sizeof *p->res);
+    keep_good(p, &r, m, 1);
+    p->kin_failed = 0;
+    return 0;
+}
+
 policy_outcome policy_run(policy *p, const store *st, char *msg, size_t msg_len)
 {
     size_t m = (size_t)store_count(st);
     p->m = 0;
+    p->kin_failed = 0;
     if (reserve(p, m) != 0) {
         snprintf(msg, msg_len, "out of memory for %zu pairs", m);
         return p->outcome = POLICY_NOT_READY;
@@ -129,6 +215,12 @@ policy_outcome policy_run(policy *p, const store *st, char *msg, size_t msg_len)
         const station_pair *sp = store_get(st, (int)i);
         if (sp->excluded)
             continue; /* dropped by command: kept in the store, not solved with */
+        if (p->kinematics) {
+            /* The kinematic solve takes the joint readings themselves (FK is what it refines). */
+            axyb_kin_sample *ks = &p->samples[used];
+            memset(ks, 0, sizeof *ks);
+            memcpy(ks->q, sp->q, (size_t)sp->num_joints * sizeof sp->q[0]);
+        }
         if (pair_of(p, sp, &p->pairs[used++], &e) != 0) {
             /* Cannot happen for pairs the detector made; a hand-edited pairs.json could. */
             snprintf(msg, msg_len, "pair %zu: %s", i, e.message);
@@ -169,7 +261,31 @@ policy_outcome policy_run(policy *p, const store *st, char *msg, size_t msg_len)
         snprintf(msg, msg_len, "solve failed on %zu pairs: %s", m, p->diagnostics);
         return p->outcome = POLICY_FAILED;
     }
-    keep_good(p, &r, m);
+    if (p->kinematics && (int)m >= p->kinematics_min_pairs) {
+        char kmsg[256];
+        if (kinematic_run(p, m, kmsg, sizeof kmsg) == 0) {
+            const axyb_kin_result *k = p->kin_good;
+            snprintf(p->diagnostics, sizeof p->diagnostics,
+                     "%skinematic calibration: %d of %d parameters identified, cross-validated "
+                     "%.3g (position), %.3g deg; %s",
+                     fallback, k->identified, k->count, k->cv_position, k->cv_rotation * 180 / M_PI,
+                     r.diag.summary);
+            snprintf(msg, msg_len,
+                     "solved %zu pairs with the kinematic calibration (%d of %d parameters "
+                     "identified, kinematic solve %.1f ms): rms %.3g (position), %.3g deg, "
+                     "cross-validated %.3g, %.3g deg; %d outliers%s%s",
+                     m, k->identified, k->count, p->kin_ms, p->good.rms_position,
+                     p->good.rms_rotation * 180 / M_PI, k->cv_position, k->cv_rotation * 180 / M_PI,
+                     p->good.outliers, fallback[0] ? "; " : "", fallback);
+            return p->outcome = POLICY_SOLVED;
+        }
+        /* The BASE/TOOL solve of this run is good: it is published, with the reason the
+         * kinematic one failed in the diagnostics (and so in last_error, see daemon_solve). */
+        snprintf(fallback + strlen(fallback), sizeof fallback - strlen(fallback),
+                 "kinematic calibration failed (%.200s); published the BASE/TOOL solve; ", kmsg);
+        p->kin_failed = 1;
+    }
+    keep_good(p, &r, m, 0);
     snprintf(p->diagnostics, sizeof p->diagnostics, "%s%s", fallback, r.diag.summary);
     snprintf(msg, msg_len,
              "solved %zu pairs with %s: rms %.3g (position), %.3g deg; %d outliers%s%s", m,
@@ -189,12 +305,17 @@ void policy_get_result(const policy *p, policy_result *out)
     out->good = &p->good;
     out->good_res = p->good_res;
     out->good_m = p->good_m;
+    out->kin = p->good_kin && p->calibrated && !p->restored ? p->kin_good : NULL;
+    out->kin_ms = p->kin_ms;
+    out->kin_failed = p->kin_failed;
 }
 
 char *policy_json(const policy *p)
 {
     if (!p->calibrated || p->restored)
         return NULL;
+    if (p->good_kin)
+        return axyb_kinematics_json(p->kin_good, p->kcov_good, p->good_res, p->good_m, NULL);
     return axyb_calibration_json(&p->good, p->good_res, p->good_m);
 }
 
@@ -206,6 +327,7 @@ void policy_restore(policy *p, const axyb_transform *tool_in_flange,
     p->good.Y = *base_in_world;
     p->good.method = p->configured;
     p->good_m = 0;
+    p->good_kin = 0;
     p->calibrated = 1;
     p->restored = 1;
     p->status = AXYB_OK;

@@ -1,13 +1,16 @@
 /* axybd — the solve policy: after each new pair, once axyb_check says the pairs determine X and
  * Y (and there are at least min_pairs), solve with the configured method and keep the result for
  * publishing (publish.c builds the axyb_calibration_t from policy_get_result) and for
- * calibration.json. */
+ * calibration.json. With [solve] kinematics and at least kinematics_min_pairs pairs, the robot's
+ * geometry is calibrated too (axyb_kinematics_solve, from the BASE/TOOL solve of the same run):
+ * its BASE/TOOL become the good result; when it fails, the run's BASE/TOOL solve does. */
 #ifndef AXYBD_POLICY_H
 #define AXYBD_POLICY_H
 
 #include <stddef.h>
 #include <stdint.h>
 
+#include "axyb/kinematics.h"
 #include "axyb/solve.h"
 #include "config.h"
 #include "store.h"
@@ -40,6 +43,11 @@ typedef struct policy_result {
     const axyb_result *good;
     const axyb_residual *good_res; /* good_m residuals of the good solve */
     size_t good_m;
+    /* The good solve's kinematic calibration ([solve] kinematics, kinematics_min_pairs pairs):
+     * good's X and Y are its BASE/TOOL; NULL when the good solve is BASE/TOOL only. */
+    const axyb_kin_result *kin;
+    double kin_ms;  /* time of the last kinematic solve (ms) */
+    int kin_failed; /* the last run's kinematic solve failed (its BASE/TOOL solve stands) */
 } policy_result;
 void policy_get_result(const policy *p, policy_result *out);
 /* calibration.json of the last successful solve (malloc'd), NULL when there is none. */

@@ -4,6 +4,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "axyb/kinematics.h"
 #include "axyb/transform.h"
 #include "axyb_calibration_t.h"
 #include "axyb_daemon_status_t.h"
@@ -41,10 +42,43 @@ static int reserve(axybd *d, size_t n)
     return 0;
 }
 
-/* The policy's last run as an LCM message; its arrays point into d and r (valid until the next
- * run). */
+/* The kinematic parameters' arrays of the message (publish_calibration's stack). */
+typedef struct kin_arrays {
+    int16_t joint[AXYB_KIN_MAX_PARAMS];
+    char *name[AXYB_KIN_MAX_PARAMS];
+    double nominal[AXYB_KIN_MAX_PARAMS], estimate[AXYB_KIN_MAX_PARAMS], std[AXYB_KIN_MAX_PARAMS];
+    int8_t identified[AXYB_KIN_MAX_PARAMS];
+} kin_arrays;
+
+/* The good solve's kinematic calibration into the message: every parameter in libaxyb's order
+ * (BASE and TOOL included), the names pointing into the policy's result. */
+static void kinematic_fields(const axyb_kin_result *k, kin_arrays *ka, axyb_calibration_t *out)
+{
+    int n = k->count < AXYB_KIN_MAX_PARAMS ? k->count : AXYB_KIN_MAX_PARAMS;
+    for (int i = 0; i < n; i++) {
+        const axyb_kin_param *pp = &k->param[i];
+        ka->joint[i] = (int16_t)pp->joint;
+        ka->name[i] = (char *)pp->name;
+        ka->nominal[i] = pp->nominal;
+        ka->estimate[i] = pp->estimate;
+        ka->std[i] = pp->std;
+        ka->identified[i] = pp->identified != 0;
+    }
+    out->num_kinematic = n;
+    out->kinematic_joint = ka->joint;
+    out->kinematic_name = ka->name;
+    out->kinematic_nominal = ka->nominal;
+    out->kinematic_estimate = ka->estimate;
+    out->kinematic_std = ka->std;
+    out->kinematic_identified = ka->identified;
+    out->kinematic_cv_position = k->cv_position;
+    out->kinematic_cv_rotation = k->cv_rotation;
+}
+
+/* The policy's last run as an LCM message; its arrays point into d, r and ka (valid until the
+ * next run). */
 static void calibration_message(axybd *d, int64_t utime, axyb_calibration_t *out, double *none_d,
-                                int8_t *none_o, int16_t *none_j)
+                                int8_t *none_o, int16_t *none_j, kin_arrays *ka)
 {
     policy_result r;
     policy_get_result(d->pol, &r);
@@ -63,6 +97,7 @@ static void calibration_message(axybd *d, int64_t utime, axyb_calibration_t *out
     out->kinematic_joint = none_j;
     out->kinematic_nominal = out->kinematic_estimate = out->kinematic_std = none_d;
     out->kinematic_identified = none_o;
+    out->kinematic_name = ka->name; /* not read while num_kinematic is 0 */
     out->drift = (char *)"";
     out->num_pairs = (int32_t)r.m;
     switch (r.status) {
@@ -102,6 +137,8 @@ static void calibration_message(axybd *d, int64_t utime, axyb_calibration_t *out
                 d->msg_outlier[i] = r.good_res[i].outlier != 0;
             }
         }
+        if (r.kin != NULL)
+            kinematic_fields(r.kin, ka, out);
     }
     pose_of(&tool, &out->tool_in_flange);
     pose_of(&base, &out->base_in_world);
@@ -113,7 +150,9 @@ void publish_calibration(axybd *d)
     double none_d[1] = {0};
     int8_t none_o[1] = {0};
     int16_t none_j[1] = {0};
-    calibration_message(d, loop_real_us(), &msg, none_d, none_o, none_j);
+    kin_arrays ka;
+    ka.name[0] = (char *)"";
+    calibration_message(d, loop_real_us(), &msg, none_d, none_o, none_j, &ka);
     if (axyb_calibration_t_publish(d->lcm, d->cfg.calibration_channel, &msg) != 0 && !d->replay)
         daemon_set_error(d, "%s: publish failed", d->cfg.calibration_channel);
 }

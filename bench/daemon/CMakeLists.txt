@@ -15,3 +15,8 @@ add_executable(bench_flood bench_flood.c)
 target_link_libraries(bench_flood PRIVATE axyb_lcmtypes PkgConfig::LCM)
 target_compile_definitions(bench_flood PRIVATE AXYB_BINARY_DIR="${PROJECT_BINARY_DIR}")
 add_dependencies(bench_flood axybd)
+
+# axybd's solve with [solve] kinematics = true (policy_run in process): time at m pairs, accuracy.
+# Run: build/bench/daemon/bench_kinematic_policy [--trials N] [m ...]   (default 40 100)
+add_executable(bench_kinematic_policy bench_kinematic_policy.c)
+target_link_libraries(bench_kinematic_policy PRIVATE axybd_core m)

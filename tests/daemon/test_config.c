@@ -98,6 +98,8 @@ static void test_defaults_and_shipped_file(void **state)
     assert_int_equal(shipped.min_pairs, def.min_pairs);
     assert_int_equal(shipped.max_pairs, def.max_pairs);
     assert_int_equal(shipped.robust, def.robust);
+    assert_int_equal(shipped.kinematics, def.kinematics);
+    assert_int_equal(shipped.kinematics_min_pairs, def.kinematics_min_pairs);
     assert_int_equal(shipped.commands_enabled, def.commands_enabled);
     assert_string_equal(shipped.state_directory, def.state_directory);
     assert_string_equal(shipped.lcm_url, "");
@@ -396,9 +398,33 @@ static void test_model_file(void **state)
     rmdir(dir);
 }
 
+/* [solve] kinematics and kinematics_min_pairs (issue 14): defaults, values, errors with lines. */
+static void test_kinematics_keys(void **state)
+{
+    (void)state;
+    assert_int_equal(parse(""), 0);
+    assert_int_equal(cfg.kinematics, 0);
+    assert_int_equal(cfg.kinematics_min_pairs, 40);
+    assert_int_equal(parse("[solve]\nkinematics = true\nkinematics_min_pairs = 60\n"), 0);
+    assert_int_equal(cfg.kinematics, 1);
+    assert_int_equal(cfg.kinematics_min_pairs, 60);
+    assert_int_equal(parse("[solve]\nkinematics = maybe\n"), -1);
+    expect_error(2, "kinematics");
+    assert_int_equal(parse("[solve]\n\nkinematics_min_pairs = 5\n"), -1);
+    expect_error(3, "kinematics_min_pairs: 5 is out of range [10, 100000]");
+    assert_int_equal(parse("[solve]\nkinematics_min_pairs = forty\n"), -1);
+    expect_error(2, "is not an integer");
+    /* A threshold the store can never reach is an error at its line (only when it is on). */
+    assert_int_equal(parse("[solve]\nmax_pairs = 30\nkinematics = on\nkinematics_min_pairs = 50\n"),
+                     -1);
+    expect_error(4, "exceeds [solve] max_pairs (30)");
+    assert_int_equal(parse("[solve]\nmax_pairs = 30\nkinematics_min_pairs = 50\n"), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_kinematics_keys),
         cmocka_unit_test(test_defaults_and_shipped_file),
         cmocka_unit_test(test_batch_ms_range),
         cmocka_unit_test(test_flood_keys_and_url),

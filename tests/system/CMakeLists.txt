@@ -34,6 +34,17 @@ foreach(s hijack_tracker hijack_joints signed)
   math(EXPR i "${i} + 1")
 endforeach()
 
+# Issue 14: axybd's kinematic calibration against a simulated robot off its nominal model
+# (axyb-sim-cell --model), and the BASE/TOOL-only path with [solve] kinematics = false.
+set(i 0)
+foreach(s kinematics kinematics_off)
+  axyb_add_test(NAME system_${s} SOURCES test_kinematics_daemon.c syshelp.c
+                LIBS axyb_simcell axyb_formats axyb_lcmtypes axybd_core LABELS system TIMEOUT 90)
+  target_compile_definitions(system_${s} PRIVATE KIN_SCENARIO=${i})
+  add_dependencies(system_${s} axybd axyb-sim-cell)
+  math(EXPR i "${i} + 1")
+endforeach()
+
 # system_record also records the session with lcm-logger; the decode tests read that log.
 set(session ${CMAKE_CURRENT_BINARY_DIR}/daemon-session.lcm)
 set_tests_properties(system_record PROPERTIES FIXTURES_SETUP daemon_session)

@@ -5,4 +5,4 @@ target_include_directories(axyb_simcell PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
 target_link_libraries(axyb_simcell PUBLIC axyb axyb_formats m)
 
 add_executable(axyb-sim-cell sim_cell.c)
-target_link_libraries(axyb-sim-cell PRIVATE axyb_simcell axyb_lcmtypes axyb_auth)
+target_link_libraries(axyb-sim-cell PRIVATE axyb_simcell axyb_lcmtypes axyb_auth axyb_tool_common)

@@ -19,6 +19,7 @@
 #include "axyb/version.h"
 #include "axyb_joint_state_t.h"
 #include "axyb_tracker_pose_t.h"
+#include "model_args.h"
 #include "simcell.h"
 
 typedef struct options {
@@ -34,6 +35,7 @@ typedef struct options {
     int quiet;
     const char *key_file; /* sign every message with this key (axyb_auth.h) */
     axyb_auth_key key;
+    model_args margs; /* --model: the true robot (default the cell's puma560) */
 } options;
 
 static void print_transform(FILE *f, const char *name, const axyb_transform *t)
@@ -55,6 +57,12 @@ static void usage(FILE *f)
             "Messages are paced by the real clock and stamped with CLOCK_REALTIME (utime, us).\n"
             "\n");
     simcell_options_help(f, SIMCELL_OPT_TRUTH | SIMCELL_OPT_PLAN);
+    /* The true robot (issue 14: a perturbed model against axybd's nominal one). */
+    fputs("  --model MODEL       the true robot: a built-in name, an INI model or a URDF\n"
+          "                      (default puma560), e.g. a perturbed INI model while axybd has\n"
+          "                      the nominal one ([solve] kinematics); --base-link, --tip-link\n"
+          "                      and --length-unit as for every tool (axyb-solve --help)\n",
+          f);
     fprintf(f,
             "  --speed F           simulated time runs F times faster than real time (default 1);\n"
             "                      message rates stay as given\n"
@@ -119,6 +127,7 @@ static int options_parse(int argc, char **argv, options *o)
                                           {"once", no_argument, 0, '1'},
                                           {"quiet", no_argument, 0, 'Q'},
                                           {"help", no_argument, 0, 'h'},
+                                          MODEL_ARGS_LONGOPTS,
                                           {0, 0, 0, 0}};
     memset(o, 0, sizeof *o);
     simcell_config_default(&o->cell);
@@ -127,6 +136,7 @@ static int options_parse(int argc, char **argv, options *o)
     o->speed = 1;
     o->joints_channel = "AXYB_JOINTS";
     o->tracker_channel = "AXYB_TRACKER";
+    model_args_init(&o->margs);
     int c, idx;
     char err[160];
     while ((c = getopt_long(argc, argv, "h", longs, &idx)) != -1) {
@@ -169,7 +179,7 @@ static int options_parse(int argc, char **argv, options *o)
             usage(stdout);
             exit(0);
         default:
-            bad = 1;
+            bad = model_args_option(&o->margs, c, optarg, "axyb-sim-cell") != 1;
             break;
         }
         if (bad) {
@@ -302,6 +312,8 @@ int main(int argc, char **argv)
         fprintf(stderr, "axyb-sim-cell: %s\n", err);
         return 1;
     }
+    if (o.margs.model != NULL && model_args_load(&o.margs, "axyb-sim-cell", &o.cell.model) != 0)
+        return 1;
     if (o.truth && simcell_load_truth(o.truth, &o.cell, err, sizeof err) != 0) {
         fprintf(stderr, "axyb-sim-cell: truth: %s\n", err);
         return 1;
