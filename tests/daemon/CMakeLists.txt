@@ -13,6 +13,10 @@ axyb_add_test(NAME daemon_auth SOURCES test_auth.c LIBS axyb_auth LABELS daemon 
 axyb_add_test(NAME daemon_config_model SOURCES test_config_model.c LIBS axybd_core m
               LABELS daemon TIMEOUT 30)
 
+# The solve policy with [solve] kinematics (issue 14): threshold, result, fallback.
+axyb_add_test(NAME daemon_policy_kinematics SOURCES test_policy_kinematics.c LIBS axybd_core m
+              LABELS daemon TIMEOUT 30)
+
 # The real binary over real LCM; each test has its own udpm port (78xx).
 add_library(axybd_harness STATIC harness.c)
 target_include_directories(axybd_harness PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMOCKA_INCLUDE_DIR}
