@@ -37,7 +37,7 @@ endforeach()
 # Issue 14: axybd's kinematic calibration against a simulated robot off its nominal model
 # (axyb-sim-cell --model), and the BASE/TOOL-only path with [solve] kinematics = false.
 set(i 0)
-foreach(s kinematics kinematics_off)
+foreach(s kinematics kinematics_off kinematics_urdf)
   axyb_add_test(NAME system_${s} SOURCES test_kinematics_daemon.c syshelp.c
                 LIBS axyb_simcell axyb_formats axyb_lcmtypes axybd_core LABELS system TIMEOUT 90)
   target_compile_definitions(system_${s} PRIVATE KIN_SCENARIO=${i})

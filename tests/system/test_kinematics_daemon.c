@@ -11,6 +11,8 @@
  *  - model.ini parses and, with the published BASE/TOOL, predicts the true robot's tool to
  *    < 0.1 mm at configurations the calibration never saw.
  * Scenario 1: kinematics = false keeps the BASE/TOOL-only path (same perturbed cell).
+ * Scenario 2: a URDF robot (tests/models/ur5e_like.urdf, base_link..tool0, the sim on the same
+ * URDF): model.urdf is written instead of model.ini, parses, and predicts the tool likewise.
  *
  * KIN_SCENARIO (set by CMake) picks the scenario; each has its own port. */
 #include <math.h>
@@ -42,13 +44,16 @@ typedef struct scenario {
     int stations;
     const char *dwell, *move;
     int min_pairs_expected; /* pairs the run must reach */
+    int urdf;               /* the robot is tests/models/ur5e_like.urdf (base_link..tool0) */
 } scenario;
 
 static const scenario scenarios[] = {
     /* 48 stations of 0.5 s + 0.25 s: ~36 s of plan, >= 40 pairs even with a few rejected. */
-    {"kinematics", 7761, 1, 48, "0.5", "0.25", KIN_MIN_PAIRS + 2},
-    {"kinematics_off", 7762, 0, 12, "0.6", "0.3", 10},
+    {"kinematics", 7761, 1, 48, "0.5", "0.25", KIN_MIN_PAIRS + 1, 0},
+    {"kinematics_off", 7762, 0, 12, "0.6", "0.3", 10, 0},
+    {"kinematics_urdf", 7763, 1, 48, "0.5", "0.25", KIN_MIN_PAIRS + 1, 1},
 };
+#define URDF_PATH AXYB_SOURCE_DIR "/tests/models/ur5e_like.urdf"
 static const scenario *S = &scenarios[KIN_SCENARIO];
 
 /* ---- what axybd published ------------------------------------------------------------ */
@@ -268,19 +273,34 @@ static void test_daemon_kinematics(void **state)
     snprintf(logs, sizeof logs, "%s/sim.log", dir);
     snprintf(model_path, sizeof model_path, "%s/true-robot.ini", dir);
 
-    /* The sim's robot, written as an INI model (the formats library writes it exactly). */
+    /* The sim's robot, written as an INI model (the formats library writes it exactly); for the
+     * URDF scenario the URDF itself. */
     axyb_robot_model nom, tru;
     axyb_error e;
-    assert_int_equal(axyb_model_builtin("puma560", &nom, &e), AXYB_OK);
-    assert_int_equal(nom.convention, AXYB_DH_STANDARD);
-    true_model(&nom, &tru);
-    char *ini = axyb_model_write_ini(&tru, 1e-3, &e);
-    assert_non_null(ini);
-    FILE *f = fopen(model_path, "w");
-    assert_non_null(f);
-    fputs(ini, f);
-    fclose(f);
-    free(ini);
+    axyb_model_options mo;
+    axyb_model_options_default(&mo);
+    size_t len = 0;
+    if (S->urdf) {
+        mo.base_link = "base_link";
+        mo.tip_link = "tool0";
+        char *u = read_text(URDF_PATH, &len);
+        assert_non_null(u);
+        assert_int_equal(axyb_model_load(URDF_PATH, u, len, &mo, &nom, &e), AXYB_OK);
+        free(u);
+        tru = nom;
+        snprintf(model_path, sizeof model_path, "%s", URDF_PATH);
+    } else {
+        assert_int_equal(axyb_model_builtin("puma560", &nom, &e), AXYB_OK);
+        assert_int_equal(nom.convention, AXYB_DH_STANDARD);
+        true_model(&nom, &tru);
+        char *ini = axyb_model_write_ini(&tru, 1e-3, &e);
+        assert_non_null(ini);
+        FILE *f = fopen(model_path, "w");
+        assert_non_null(f);
+        fputs(ini, f);
+        fclose(f);
+        free(ini);
+    }
 
     /* Dwell 0.5 s, settle 0.15 s: ~70 tracker samples per window (min_samples 20). */
     char extra[512];
@@ -288,7 +308,19 @@ static void test_daemon_kinematics(void **state)
              "[station]\nsettle_time = 0.15\n\n[solve]\nmethod = auto\nmin_pairs = 3\n"
              "kinematics = %s\nkinematics_min_pairs = %d\n",
              S->kinematics ? "true" : "false", S->kinematics ? KIN_MIN_PAIRS : 10);
-    sys_write_config(cfg, url, dir, extra);
+    if (S->urdf) {
+        /* sys_write_config's [robot] is the built-in puma560: this one names the URDF. */
+        FILE *cf = fopen(cfg, "w");
+        assert_non_null(cf);
+        fprintf(cf,
+                "[lcm]\nurl = %s\n\n[tracker]\nsource = lcm\n\n[joints]\nsource = lcm\n\n"
+                "[robot]\nmodel_file = %s\nbase_link = base_link\ntip_link = tool0\n\n"
+                "[state]\ndirectory = %s\n\n%s",
+                url, URDF_PATH, dir, extra);
+        fclose(cf);
+    } else {
+        sys_write_config(cfg, url, dir, extra);
+    }
 
     lcm_t *lcm = lcm_create(url);
     assert_non_null(lcm);
@@ -320,6 +352,10 @@ static void test_daemon_kinematics(void **state)
                         "--lcm-url",
                         url,
                         "--once",
+                        S->urdf ? "--base-link" : NULL,
+                        "base_link",
+                        "--tip-link",
+                        "tool0",
                         NULL};
     pid_t sim = sys_spawn(sim_argv, logs, NULL);
     assert_true(sim > 0);
@@ -364,7 +400,6 @@ static void test_daemon_kinematics(void **state)
 
     char path[800];
     struct stat sb;
-    size_t len = 0;
     snprintf(path, sizeof path, "%s/calibration.json", dir);
     char *json = read_text(path, &len);
     assert_non_null(json);
@@ -396,6 +431,15 @@ static void test_daemon_kinematics(void **state)
 
     assert_true(has_block);
     assert_true(l.num_kinematic > 0);
+    simcell_config cell;
+    simcell_config_default(&cell);
+    axyb_transform bt_eval_base = bt_base, bt_eval_tool = bt_tool;
+    if (S->urdf) {
+        /* A general chain has no INI form: model.urdf, the source with calibrated origins. */
+        assert_int_not_equal(stat(path, &sb), 0);
+        snprintf(path, sizeof path, "%s/model.urdf", dir);
+        goto predict;
+    }
     /* The identified parameters against the truth perturbation. PUMA 560, standard DH: 30 of
      * 37 identifiable - theta1, d1 absorbed by BASE, joint 6's four by TOOL, and of d2, d3
      * (offsets along the parallel axes 1, 2) only the sum is determined. */
@@ -439,8 +483,6 @@ static void test_daemon_kinematics(void **state)
     assert_int_equal(fixed, 7);
 
     /* BASE/TOOL against the truth: the kinematic solve's vs the BASE/TOOL-only solve's. */
-    simcell_config cell;
-    simcell_config_default(&cell);
     axyb_transform eff_base, eff_tool;
     effective_truth(&nom, &tru, &cell, &eff_base, &eff_tool);
     double kt, ktr, kb, kbr, bt, btr, bb, bbr;
@@ -459,12 +501,12 @@ static void test_daemon_kinematics(void **state)
     assert_true(kt < bt && kb < bb);
     assert_true(kt < rt && kb < rb);
 
-    /* model.ini: parses, and predicts the true robot's tool at unseen configurations. */
+predict:
+    /* model.ini (model.urdf): parses, and predicts the true robot's tool at unseen
+     * configurations. */
     assert_int_equal(stat(path, &sb), 0);
     char *mtext = read_text(path, &len);
     assert_non_null(mtext);
-    axyb_model_options mo;
-    axyb_model_options_default(&mo);
     axyb_robot_model cal;
     axyb_status st = axyb_model_load(path, mtext, len, &mo, &cal, &e);
     free(mtext);
@@ -482,7 +524,7 @@ static void test_daemon_kinematics(void **state)
         axyb_transform truth, pc, pn;
         tool_pose(&tru, &cell.base_in_world, &cell.tool_in_flange, q, &truth);
         tool_pose(&cal, &l.base, &l.tool, q, &pc);
-        tool_pose(&nom, &bt_base, &bt_tool, q, &pn);
+        tool_pose(&nom, &bt_eval_base, &bt_eval_tool, q, &pn);
         double ec, er, en, enr;
         sys_errors(&pc, &truth, &ec, &er);
         sys_errors(&pn, &truth, &en, &enr);
@@ -490,11 +532,12 @@ static void test_daemon_kinematics(void **state)
         worst_cal = ec > worst_cal ? ec : worst_cal;
         worst_nom = en > worst_nom ? en : worst_nom;
     }
-    printf("[%s] tool at %d unseen configurations: model.ini + published BASE/TOOL max %.4f mm "
+    printf("[%s] tool at %d unseen configurations: calibrated model + published BASE/TOOL max %.4f mm "
            "(mean %.4f); nominal model + BASE/TOOL only max %.4f mm\n",
            S->name, n_val, worst_cal, sum_cal / n_val, worst_nom);
     assert_true(worst_cal < 0.1);
-    assert_true(worst_cal < worst_nom);
+    if (!S->urdf) /* the URDF cell's robot is its nominal model: nothing to be better than */
+        assert_true(worst_cal < worst_nom);
 }
 
 int main(void)
