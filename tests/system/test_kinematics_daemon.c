@@ -532,9 +532,10 @@ predict:
         worst_cal = ec > worst_cal ? ec : worst_cal;
         worst_nom = en > worst_nom ? en : worst_nom;
     }
-    printf("[%s] tool at %d unseen configurations: calibrated model + published BASE/TOOL max %.4f mm "
-           "(mean %.4f); nominal model + BASE/TOOL only max %.4f mm\n",
-           S->name, n_val, worst_cal, sum_cal / n_val, worst_nom);
+    printf(
+        "[%s] tool at %d unseen configurations: calibrated model + published BASE/TOOL max %.4f mm "
+        "(mean %.4f); nominal model + BASE/TOOL only max %.4f mm\n",
+        S->name, n_val, worst_cal, sum_cal / n_val, worst_nom);
     assert_true(worst_cal < 0.1);
     if (!S->urdf) /* the URDF cell's robot is its nominal model: nothing to be better than */
         assert_true(worst_cal < worst_nom);
