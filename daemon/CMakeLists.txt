@@ -2,6 +2,7 @@
 # (tests/daemon) link exactly the code the daemon runs.
 # POSIX/GNU interfaces (openpty, timerfd, signalfd, SocketCAN, M_PI) for this folder's targets.
 add_compile_definitions(_GNU_SOURCE)
+find_package(Threads REQUIRED) # lcmrx.c: the input reader thread
 add_library(axybd_core STATIC
   config.c
   station.c
@@ -13,11 +14,12 @@ add_library(axybd_core STATIC
   publish.c
   commands.c
   lcmlink.c
+  lcmrx.c
   reload.c
   daemon.c)
 target_include_directories(axybd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(axybd_core PUBLIC axyb axyb_formats axyb_lcmtypes axyb_auth axyb_drivers
-                      PkgConfig::LCM PkgConfig::INIH PkgConfig::JANSSON m)
+                      PkgConfig::LCM PkgConfig::INIH PkgConfig::JANSSON Threads::Threads m)
 
 add_executable(axybd main.c)
 target_link_libraries(axybd PRIVATE axybd_core)

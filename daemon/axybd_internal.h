@@ -11,6 +11,7 @@
 #include "axyb_auth.h"
 #include "config.h"
 #include "inputs.h"
+#include "lcmrx.h"
 #include "loop.h"
 #include "notify.h"
 #include "policy.h"
@@ -37,9 +38,10 @@ typedef struct axybd {
     config cfg;
     char state_dir[4096];
 
-    lcm_t *lcm;
-    int lcm_fd;
-    int lcm_watched;    /* lcm_fd is in the epoll set (not during a batching pause) */
+    lcm_t *lcm;      /* publishes; with a udpm URL it subscribes to nothing (see lcmlink.c) */
+    lcmrx *rx;       /* udpm: the inputs' and commands' reader thread; NULL for other providers */
+    int lcm_fd;      /* the descriptor the loop polls for input: lcmrx's eventfd, or liblcm's */
+    int lcm_watched; /* lcm_fd is in the epoll set (not during a batching pause) */
     int64_t lcm_resume; /* end of the batching pause (CLOCK_MONOTONIC us) */
     int drain_busiest;  /* most messages one input had in the last drain */
     int64_t armed;      /* the timerfd's deadline as last set; -2 = unknown (it fired) */

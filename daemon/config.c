@@ -276,8 +276,11 @@ static void handle_key(parser *p, const char *s, const char *k, const char *v)
             parse_double(p, k, v, 0.0, 50.0, &c->batch_ms);
         else if (strcmp(k, "queue_capacity") == 0)
             parse_int(p, k, v, 1, 100000, &c->queue_capacity);
-        else if (strcmp(k, "max_message_size") == 0)
-            parse_int(p, k, v, 256, 16 << 20, &c->max_message_size);
+        else if (strcmp(k, "max_message_size") == 0) {
+            if (parse_int(p, k, v, 256, 16 << 20, &c->max_message_size) == 0)
+                c->max_message_size_line = p->line;
+        } else if (strcmp(k, "input_buffer_bytes") == 0)
+            parse_int(p, k, v, 64 << 10, 256 << 20, &c->input_buffer_bytes);
         else if (strcmp(k, "key_file") == 0) {
             if (parse_string(p, k, v, c->lcm_key_file, sizeof c->lcm_key_file, 1) == 0)
                 c->lcm_key_file_line = p->line;
@@ -473,6 +476,7 @@ void config_default(config *cfg)
     cfg->batch_ms = 4.0;
     cfg->queue_capacity = 20;
     cfg->max_message_size = 4096;
+    cfg->input_buffer_bytes = 4 << 20;
     strcpy(cfg->tracker.source, "lcm");
     strcpy(cfg->tracker.channel, "AXYB_TRACKER");
     strcpy(cfg->joints.source, "lcm");
@@ -528,6 +532,12 @@ int config_parse(const char *text, size_t len, config *cfg, config_errors *errs)
         error_add(errs, cfg->commands_enabled_line,
                   "enabled: commands need [commands] key_file (a key shared with axyb-command; "
                   "axyb-command --new-key FILE writes one): unsigned commands are refused");
+    /* The input receiver holds the buffer plus two messages being reassembled (daemon/lcmrx.h);
+     * a buffer that cannot take a few messages would drop valid ones for no reason. */
+    if (cfg->max_message_size > cfg->input_buffer_bytes / 4)
+        error_add(errs, cfg->max_message_size_line,
+                  "max_message_size: %d bytes is over a quarter of [lcm] input_buffer_bytes (%d)",
+                  cfg->max_message_size, cfg->input_buffer_bytes);
     if (cfg->min_pairs > cfg->max_pairs)
         error_add(errs, 0, "[solve] min_pairs (%d) exceeds max_pairs (%d)", cfg->min_pairs,
                   cfg->max_pairs);

@@ -57,6 +57,9 @@ typedef struct config {
 
     int queue_capacity;   /* LCM messages queued per input subscription (memory bound) */
     int max_message_size; /* bytes; larger input/command payloads are dropped, not decoded */
+    int max_message_size_line;
+    /* udpm URLs: bytes of received input the reader thread may hold for the loop (lcmrx.h) */
+    int input_buffer_bytes;
 
     config_input tracker;
     config_input joints;

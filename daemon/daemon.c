@@ -1,7 +1,8 @@
-/* axybd — the daemon proper (see daemon.h). One thread; nothing here blocks: the LCM descriptor
- * is drained with lcm_handle_timeout(lcm, 0), drivers are called only when their descriptor is
- * readable or their deadline passed, and the single timerfd is armed to the earliest of the
- * status tick, the watchdog ping and the drivers' deadlines. */
+/* axybd — the daemon proper (see daemon.h). One main thread (the udpm input reader thread of
+ * lcmrx.c only fills a buffer; see lcmlink.c); nothing here blocks: the input descriptor is
+ * drained without waiting (lcmrx_handle, or lcm_handle_timeout(lcm, 0)), drivers are called only
+ * when their descriptor is readable or their deadline passed, and the single timerfd is armed to
+ * the earliest of the status tick, the watchdog ping and the drivers' deadlines. */
 #include "daemon.h"
 
 #include <errno.h>
@@ -254,6 +255,8 @@ static void run_loop(axybd *d)
         now = loop_mono_us();
         if (now >= d->status_next) {
             check_silence(d, now);
+            /* check_silence drained the inputs: the rates' interval ends after that drain. */
+            now = loop_mono_us();
             publish_status(d, now);
             d->status_next = now + STATUS_PERIOD_US;
         }

@@ -33,14 +33,16 @@ typedef struct input {
 
 struct inputs {
     lcm_t *lcm;
+    lcmrx *rx; /* udpm: the inputs are read here, not by lcm */
     inputs_callbacks cb;
     int model_joints;
     int have_key; /* [lcm] key_file: LCM inputs must be signed */
     axyb_auth_key key;
     input in[2]; /* 0 tracker, 1 joints */
 
-    int queue_capacity;   /* per LCM subscription, messages */
-    int max_message_size; /* bytes; larger payloads are dropped before decoding */
+    uint64_t rx_oversize, rx_dropped; /* the receiver's counts when last noted */
+    int queue_capacity;               /* per LCM subscription, messages */
+    int max_message_size;             /* bytes; larger payloads are dropped before decoding */
     inputs_counters c;
 };
 
@@ -296,6 +298,16 @@ static int open_one(inputs *in, input *ip, const config_input *ci, int is_tracke
     ip->owner = in;
     ip->is_tracker = is_tracker;
     snprintf(ip->id, sizeof ip->id, "%s", ci->id);
+    if (strcmp(ci->source, "lcm") == 0 && in->rx != NULL) {
+        /* The receiver drops oversize messages before copying them and bounds its buffer in
+         * bytes: no per-subscription queue then. */
+        if (lcmrx_subscribe(in->rx, ci->channel, is_tracker ? on_tracker_lcm : on_joints_lcm, ip) !=
+            0) {
+            snprintf(err, err_len, "cannot subscribe to %s", ci->channel);
+            return -1;
+        }
+        return 0;
+    }
     if (strcmp(ci->source, "lcm") == 0) {
         ip->sub =
             lcm_subscribe(in->lcm, ci->channel, is_tracker ? on_tracker_lcm : on_joints_lcm, ip);
@@ -325,8 +337,8 @@ static int open_one(inputs *in, input *ip, const config_input *ci, int is_tracke
     return 0;
 }
 
-inputs *inputs_open(const config *cfg, int model_joints, lcm_t *lcm, const inputs_callbacks *cb,
-                    char *err, size_t err_len)
+inputs *inputs_open(const config *cfg, int model_joints, lcm_t *lcm, lcmrx *rx,
+                    const inputs_callbacks *cb, char *err, size_t err_len)
 {
     inputs *in = calloc(1, sizeof *in);
     if (in == NULL) {
@@ -334,6 +346,7 @@ inputs *inputs_open(const config *cfg, int model_joints, lcm_t *lcm, const input
         return NULL;
     }
     in->lcm = lcm;
+    in->rx = rx;
     in->cb = *cb;
     in->model_joints = model_joints;
     in->queue_capacity = cfg->queue_capacity;
@@ -415,7 +428,31 @@ const char *inputs_link(inputs *in, int which)
 
 void inputs_get_counters(inputs *in, inputs_counters *out)
 {
-    *out = in->c;
+    if (in->rx != NULL) {
+        lcmrx_counters rc;
+        lcmrx_get_counters(in->rx, &rc);
+        char why[120]; /* with the channel, within last_error */
+        if (rc.oversize != in->rx_oversize) {
+            snprintf(why, sizeof why,
+                     "oversize message: %u bytes > max_message_size %d (dropped before copying)",
+                     (unsigned)rc.last_oversize_bytes, in->max_message_size);
+            note(in, rc.last_oversize_channel, why);
+            in->rx_oversize = rc.oversize;
+        }
+        if (rc.dropped != in->rx_dropped) {
+            snprintf(why, sizeof why,
+                     "input buffer full: %llu messages dropped (loop stalled or a flood; [lcm] "
+                     "input_buffer_bytes)",
+                     (unsigned long long)rc.dropped);
+            note(in, "lcm", why);
+            in->rx_dropped = rc.dropped;
+        }
+        *out = in->c;
+        out->oversize += rc.oversize;
+        out->queue_full += rc.dropped;
+    } else {
+        *out = in->c;
+    }
     out->driver_errors = 0;
     for (int i = 0; i < 2; i++) {
         input *ip = &in->in[i];

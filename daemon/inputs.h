@@ -10,6 +10,7 @@
 #include <lcm/lcm.h>
 
 #include "config.h"
+#include "lcmrx.h"
 #include "sample.h"
 
 typedef struct inputs_callbacks {
@@ -28,7 +29,7 @@ typedef struct inputs_counters {
     uint64_t other_id;                 /* another target/robot id: ignored, not an error */
     uint64_t driver_errors;            /* CRC, framing, device errors of the drivers */
     uint64_t oversize;                 /* LCM payloads over max_message_size, not decoded */
-    uint64_t queue_full;               /* drains that found an input's LCM queue full */
+    uint64_t queue_full;               /* udpm: lost to a full buffer; else: full drains */
     uint64_t auth_unsigned;            /* [lcm] key_file set: input without a MAC */
     uint64_t auth_bad;                 /* ... with a wrong MAC or another key's id */
     char last_error[200];
@@ -36,9 +37,11 @@ typedef struct inputs_counters {
 
 typedef struct inputs inputs;
 
-/* Subscribes / opens drivers. model_joints: the joint count the robot model expects. */
-inputs *inputs_open(const config *cfg, int model_joints, lcm_t *lcm, const inputs_callbacks *cb,
-                    char *err, size_t err_len);
+/* Subscribes / opens drivers. model_joints: the joint count the robot model expects. With rx
+ * (a udpm URL) the LCM inputs are subscribed there (before lcmrx_start), and its counters
+ * (every channel's) join inputs_get_counters' oversize and queue_full; else on lcm. */
+inputs *inputs_open(const config *cfg, int model_joints, lcm_t *lcm, lcmrx *rx,
+                    const inputs_callbacks *cb, char *err, size_t err_len);
 void inputs_close(inputs *in);
 
 /* The drivers' descriptors (-1 when none); at most 2. */

@@ -1,5 +1,18 @@
-/* axybd — the LCM link: lcm_create, the inputs and the command subscription on it, the drivers'
- * descriptors in the loop, and the draining of LCM with its batching pause. */
+/* axybd — the LCM link: lcm_create, the inputs and the command subscription, the drivers'
+ * descriptors in the loop, and the draining of the inputs with its batching pause.
+ *
+ * Threads. With a udpm URL (the cell's network) the inputs and commands are read by lcmrx: a
+ * reader thread of its own that owns the receiving socket, drops messages over
+ * max_message_size at their first datagram and queues the rest in a buffer of [lcm]
+ * input_buffer_bytes; the main loop polls its eventfd and runs the handlers (inputs.c,
+ * commands.c) on the main thread, so nothing else in the daemon is shared between threads.
+ * The lcm_t only publishes (status, calibration) from the main thread and never subscribes,
+ * so liblcm starts no receive thread (its udpm provider starts one at the first subscribe or
+ * lcm_get_fileno). Peak memory is then the daemon's own plus input_buffer_bytes plus two
+ * messages being reassembled (2 x max_message_size), whatever arrives and however long the
+ * loop stalls; a stall loses input only once the buffer is full (counted in queue_full).
+ * Other providers (file:// for replays, memq://, tcpq://) keep liblcm's receive path on the
+ * main thread, with [lcm] queue_capacity messages per subscription. */
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
@@ -17,8 +30,28 @@ void lcmlink_close(axybd *d)
             loop_unwatch(d->lp, d->drv_fds[i]);
         d->drv_fds[i] = -1;
     }
+    if (d->in) {
+        /* Totals since the link opened (a reload or the exit closes it): what a flood or a
+         * stall cost, next to what was taken. */
+        inputs_counters ic;
+        inputs_get_counters(d->in, &ic);
+        daemon_log("inputs: %llu tracker and %llu joint samples valid; %llu oversize; %s %llu%s "
+                   "(totals)",
+                   (unsigned long long)ic.tracker_msgs, (unsigned long long)ic.joint_msgs,
+                   (unsigned long long)ic.oversize,
+                   d->rx ? "lost to a full input buffer" : "input queue found full",
+                   (unsigned long long)ic.queue_full, d->rx ? "" : " times");
+    }
     inputs_close(d->in);
     d->in = NULL;
+    if (d->rx) {
+        if (d->lcm_watched)
+            loop_unwatch(d->lp, d->lcm_fd);
+        d->lcm_watched = 0;
+        d->lcm_fd = -1;
+        lcmrx_close(d->rx); /* joins its thread */
+        d->rx = NULL;
+    }
     if (d->cmd_sub)
         lcm_unsubscribe(d->lcm, d->cmd_sub);
     d->cmd_sub = NULL;
@@ -60,12 +93,31 @@ int lcmlink_open(axybd *d)
     }
     inputs_callbacks cb = {daemon_on_tracker, daemon_on_joints, d};
     char err[512];
-    d->in = inputs_open(&d->cfg, d->cfg.model.joints, d->lcm, &cb, err, sizeof err);
+    if (lcmrx_is_udpm(url)) {
+        d->rx = lcmrx_open(url, (size_t)d->cfg.input_buffer_bytes, (size_t)d->cfg.max_message_size,
+                           err, sizeof err);
+        if (d->rx == NULL) {
+            daemon_set_error(d, "%s: lcm: %s", d->config_path, err);
+            return -1;
+        }
+    }
+    d->in = inputs_open(&d->cfg, d->cfg.model.joints, d->lcm, d->rx, &cb, err, sizeof err);
     if (d->in == NULL) {
         daemon_set_error(d, "%s: inputs: %s", d->config_path, err);
         return -1;
     }
-    if (d->cfg.commands_enabled) {
+    if (d->rx) {
+        if (d->cfg.commands_enabled &&
+            lcmrx_subscribe(d->rx, d->cfg.command_channel, commands_on_message, d) != 0) {
+            daemon_set_error(d, "cannot subscribe to %s", d->cfg.command_channel);
+            return -1;
+        }
+        if (lcmrx_start(d->rx, err, sizeof err) != 0) {
+            daemon_set_error(d, "lcm: %s", err);
+            return -1;
+        }
+        d->lcm_fd = lcmrx_fd(d->rx);
+    } else if (d->cfg.commands_enabled) {
         d->cmd_sub = lcm_subscribe(d->lcm, d->cfg.command_channel, commands_on_message, d);
         if (d->cmd_sub == NULL) {
             daemon_set_error(d, "cannot subscribe to %s", d->cfg.command_channel);
@@ -74,7 +126,8 @@ int lcmlink_open(axybd *d)
         /* Commands come one at a time; a short queue keeps a flood on the channel small. */
         lcm_subscription_set_queue_capacity(d->cmd_sub, CMD_QUEUE);
     }
-    d->lcm_fd = lcm_get_fileno(d->lcm);
+    if (d->rx == NULL)
+        d->lcm_fd = lcm_get_fileno(d->lcm);
     if (d->lcm_fd < 0 || loop_watch(d->lp, d->lcm_fd) != 0) {
         daemon_set_error(d, "lcm: no descriptor to poll");
         return -1;
@@ -110,6 +163,12 @@ void lcmlink_watch_drivers(axybd *d)
 int lcmlink_handle(axybd *d)
 {
     int n = 0;
+    if (d->rx) {
+        inputs_drain_begin(d->in);
+        n = lcmrx_handle(d->rx, LCM_DRAIN_MAX);
+        d->drain_busiest = inputs_drain_end(d->in);
+        return n;
+    }
     inputs_drain_begin(d->in);
     while (n < LCM_DRAIN_MAX && d->running) {
         int r = lcm_handle_timeout(d->lcm, 0);
@@ -155,9 +214,12 @@ void lcmlink_drain(axybd *d)
         return;
     /* No pause either when one input had a quarter of its queue waiting: [lcm] queue_capacity
      * is small (it bounds memory), and at rates that fill it within batch_ms (above ~1 kHz per
-     * input with the defaults) waiting would overflow it; the loop then drains on every wake-up. */
-    if (batch_us > 0 && !d->replay && n > 0 && n < LCM_DRAIN_MAX &&
-        4 * d->drain_busiest < d->cfg.queue_capacity) {
+     * input with the defaults) waiting would overflow it; the loop then drains on every wake-up.
+     * The udpm receiver's buffer (megabytes, seconds of input) has no such limit: it pauses
+     * unless a quarter of it is in use. */
+    int room = d->rx ? 4 * lcmrx_queued_bytes(d->rx) < (size_t)d->cfg.input_buffer_bytes
+                     : 4 * d->drain_busiest < d->cfg.queue_capacity;
+    if (batch_us > 0 && !d->replay && n > 0 && n < LCM_DRAIN_MAX && room) {
         if (d->lcm_watched && loop_unwatch(d->lp, d->lcm_fd) == 0)
             d->lcm_watched = 0;
         d->lcm_resume = loop_mono_us() + batch_us;

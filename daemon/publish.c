@@ -217,10 +217,21 @@ void publish_status(axybd *d, int64_t now)
     }
 
     if (m.oversize_messages != d->logged_oversize || m.queue_full != d->logged_queue_full) {
-        daemon_log("flood: %lld oversize messages dropped (over %d bytes), input queue found full "
-                   "%lld times (over %d messages; LCM drops the rest uncounted) (totals)",
-                   (long long)m.oversize_messages, d->cfg.max_message_size, (long long)m.queue_full,
-                   d->cfg.queue_capacity);
+        if (d->rx) {
+            lcmrx_counters rc;
+            lcmrx_get_counters(d->rx, &rc);
+            daemon_log("flood: %lld oversize messages dropped (over %d bytes), %lld dropped with "
+                       "the input buffer full (%d bytes; its peak %zu), %llu dropped by the "
+                       "kernel (totals)",
+                       (long long)m.oversize_messages, d->cfg.max_message_size,
+                       (long long)m.queue_full, d->cfg.input_buffer_bytes, rc.peak_bytes,
+                       (unsigned long long)rc.kernel_drops);
+        } else {
+            daemon_log("flood: %lld oversize messages dropped (over %d bytes), input queue found "
+                       "full %lld times (over %d messages; LCM drops the rest uncounted) (totals)",
+                       (long long)m.oversize_messages, d->cfg.max_message_size,
+                       (long long)m.queue_full, d->cfg.queue_capacity);
+        }
         d->logged_oversize = m.oversize_messages;
         d->logged_queue_full = m.queue_full;
     }

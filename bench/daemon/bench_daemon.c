@@ -10,7 +10,7 @@
  *  4. Peak RSS: VmHWM from /proc/PID/status at the end.
  *
  * Usage: bench_daemon [--seconds S] [--port P] [--axybd PATH] [--recv-buf BYTES]
- *                     [--batch-ms MS] [--bare] [--cpu-only] [--key-file F]
+ *                     [--batch-ms MS] [--bare] [--cpu-only] [--key-file F] [--stall-ms MS]
  * --recv-buf appends LCM's recv_buf_size=BYTES to the daemon's URL (SO_RCVBUF; the kernel caps it
  * at net.core.rmem_max). --batch-ms sets the daemon's [lcm] batch_ms. --bare runs, instead of
  * axybd, a subscriber that does nothing per message (this program in its --subscriber role: the
@@ -18,7 +18,9 @@
  * long), and measures only the CPU phase: the floor that LCM itself costs at these rates.
  * --cpu-only skips the throughput bursts (quicker comparisons). --key-file F signs every message
  * with the key in F and gives axybd the same [lcm] key_file, so it checks every MAC (the cost of
- * authenticated inputs); it also times the check alone in this process (ns per message). */
+ * authenticated inputs); it also times the check alone in this process (ns per message).
+ * --stall-ms MS stalls the daemon's loop for MS 0.5 s into each throughput burst
+ * (AXYBD_DEBUG_STALL_MS + SIGUSR1, standing in for a slow fsync): what a stall costs in input. */
 #include <errno.h>
 #include <fcntl.h>
 #include <math.h>
@@ -285,19 +287,22 @@ int main(int argc, char **argv)
     const char *axybd = AXYB_BINARY_DIR "/daemon/axybd";
     long recv_buf = 0;
     int batch_ms = -1, bare = 0, cpu_only = 0;
+    long stall_ms = 0;
     const char *key_file = NULL;
     for (int i = 1; i < argc; i++) {
         if (strcmp(argv[i], "--help") == 0) {
             printf(
                 "usage: bench_daemon [--seconds S] [--port P] [--axybd PATH] [--recv-buf BYTES]\n"
                 "                    [--batch-ms MS] [--bare] [--cpu-only] [--key-file F]\n"
+                "                    [--stall-ms MS]\n"
                 "CPU at 1 kHz tracker + 1 kHz joints, station-end -> calibration latency,\n"
                 "throughput and peak RSS of axybd on its own loopback LCM port.\n"
                 "  --bare      a do-nothing LCM subscriber instead of axybd (LCM's own floor)\n"
                 "  --cpu-only  skip the throughput bursts\n"
                 "  --batch-ms  the daemon's [lcm] batch_ms\n"
                 "  --recv-buf  LCM's recv_buf_size for the daemon's URL\n"
-                "  --key-file  sign every message with the key in F; axybd checks them\n");
+                "  --key-file  sign every message with the key in F; axybd checks them\n"
+                "  --stall-ms  stall the daemon's loop this long 0.5 s into each burst\n");
             return 0;
         }
         if (strcmp(argv[i], "--bare") == 0) {
@@ -324,6 +329,8 @@ int main(int argc, char **argv)
             recv_buf = atol(argv[i + 1]);
         else if (strcmp(argv[i], "--key-file") == 0)
             key_file = argv[i + 1];
+        else if (strcmp(argv[i], "--stall-ms") == 0)
+            stall_ms = atol(argv[i + 1]);
         else {
             fprintf(stderr, "bench_daemon: unknown option %s\n", argv[i]);
             return 2;
@@ -388,6 +395,10 @@ int main(int argc, char **argv)
             snprintf(ms, sizeof ms, "%d", batch_ms > 0 ? batch_ms : 0);
             execl("/proc/self/exe", "bench_daemon", "--subscriber", sub_url, ms, (char *)NULL);
         }
+        char stall_env[64];
+        snprintf(stall_env, sizeof stall_env, "AXYBD_DEBUG_STALL_MS=%ld", stall_ms);
+        if (stall_ms > 0)
+            putenv(stall_env);
         execl(axybd, "axybd", "--config", conf, (char *)NULL);
         _exit(127);
     }
@@ -449,7 +460,10 @@ int main(int argc, char **argv)
     double th_sum = 0;
     for (int i = 0; i < nth; i++) {
         printf("cpu: thread %d (%s): %.2f %% (schedstat)\n", i,
-               i == 0 ? "main loop" : "LCM receive", 100 * (th1[i] - th0[i]) / (t1 - t0));
+               i == 0 ? "main loop"
+               : bare ? "LCM receive"
+                      : "input reader",
+               100 * (th1[i] - th0[i]) / (t1 - t0));
         th_sum += th1[i] - th0[i];
     }
     printf("cpu: all threads %.2f %% (schedstat)\n", 100 * th_sum / (t1 - t0));
@@ -481,7 +495,12 @@ int main(int argc, char **argv)
         double tb = mono();
         /* Paced in 1 ms slices (sleeping, not spinning: the daemon needs the CPU). */
         int per_ms = (int)(rates[r] / 2 / 1000);
+        int stalled = stall_ms <= 0;
         for (int i = 0; i < n; i += per_ms) {
+            if (!stalled && mono() - tb >= 0.5) {
+                kill(b.pid, SIGUSR1);
+                stalled = 1;
+            }
             for (int j = 0; j < per_ms && i + j < n; j++)
                 publish(&b, q, real_us());
             double next = tb + (i + per_ms) * 2.0 / rates[r];
@@ -494,8 +513,8 @@ int main(int argc, char **argv)
         }
         pump_until(&b, mono() + 2.5); /* two status periods cover the burst */
         double got = b.ingested - before, sent = 2.0 * n;
-        printf("throughput: sent %.0f msg/s for 2 s: ingested %.0f of %.0f (%.2f %%)\n", rates[r],
-               got, sent, 100 * got / sent);
+        printf("throughput: sent %.0f msg/s for 2 s%s: ingested %.0f of %.0f (%.2f %%)\n", rates[r],
+               stall_ms > 0 ? ", the loop stalled once" : "", got, sent, 100 * got / sent);
         if (got >= 0.999 * sent)
             best = rates[r];
     }

@@ -2,12 +2,15 @@
  * processes publish oversized messages on its input channels as fast as they can, with its
  * loop stalled for --stall-ms in the middle (AXYBD_DEBUG_STALL_MS + SIGUSR1, standing in for a
  * slow fsync) or not stalled (--stall-ms 0). Prints the messages sent, VmHWM and VmRSS before
- * and after, and the daemon's oversize_messages and queue_full counters.
+ * and after, and the daemon's oversize_messages and queue_full counters. Run it with --size
+ * 1048576 and --size 8388608 (the latter fragmented into 128 datagrams per message: liblcm would
+ * reassemble each whole; axybd's receiver drops them at their first datagram).
  *
  * Usage: bench_flood [--size BYTES] [--seconds S] [--stall-ms MS] [--stall-first]
- *                    [--channels 1|2] [--queue-capacity N] [--port P] [--axybd PATH]
- * --stall-first stalls the loop before the flood starts (the worst case: axybd has not seen an
- * oversize message yet, so its input queues still have their full [lcm] queue_capacity).
+ *                    [--channels 1|2] [--queue-capacity N] [--input-buffer BYTES]
+ *                    [--port P] [--axybd PATH]
+ * --stall-first stalls the loop before the flood starts. --queue-capacity applies to non-udpm
+ * URLs only (udpm input goes through the receiver's [lcm] input_buffer_bytes, --input-buffer).
  * Defaults: 1 MiB messages, 6 s, a 4000 ms stall 0.5 s in, both input channels, the daemon's
  * default queue_capacity, port 7958. */
 #include <signal.h>
@@ -92,12 +95,14 @@ int main(int argc, char **argv)
     double seconds = 6;
     long stall_ms = 4000;
     int channels = 2, queue = 0, port = 7958, stall_first = 0;
+    long input_buffer = 0;
     const char *axybd = AXYB_BINARY_DIR "/daemon/axybd";
     for (int i = 1; i < argc; i++) {
         if (strcmp(argv[i], "--help") == 0) {
             printf("usage: bench_flood [--size BYTES] [--seconds S] [--stall-ms MS] "
                    "[--stall-first] [--channels 1|2]\n"
-                   "                   [--queue-capacity N] [--port P] [--axybd PATH]\n"
+                   "                   [--queue-capacity N] [--input-buffer BYTES] [--port P]\n"
+                   "                   [--axybd PATH]\n"
                    "Peak RSS of axybd under a flood of large messages, its loop stalled or "
                    "not.\n");
             return 0;
@@ -121,6 +126,8 @@ int main(int argc, char **argv)
             channels = atoi(v) == 1 ? 1 : 2;
         else if (strcmp(argv[i - 1], "--queue-capacity") == 0)
             queue = atoi(v);
+        else if (strcmp(argv[i - 1], "--input-buffer") == 0)
+            input_buffer = atol(v);
         else if (strcmp(argv[i - 1], "--port") == 0)
             port = atoi(v);
         else if (strcmp(argv[i - 1], "--axybd") == 0)
@@ -130,7 +137,7 @@ int main(int argc, char **argv)
             return 2;
         }
     }
-    char dir[] = "/tmp/axyb-bench-flood-XXXXXX", url[96], conf[128], log[128], extra[64] = "";
+    char dir[] = "/tmp/axyb-bench-flood-XXXXXX", url[96], conf[128], log[128], extra[128] = "";
     if (mkdtemp(dir) == NULL)
         return 1;
     snprintf(url, sizeof url, "udpm://239.255.76.67:%d?ttl=0", port);
@@ -138,6 +145,9 @@ int main(int argc, char **argv)
     snprintf(log, sizeof log, "%s/axybd.log", dir);
     if (queue > 0)
         snprintf(extra, sizeof extra, "queue_capacity = %d\n", queue);
+    if (input_buffer > 0)
+        snprintf(extra + strlen(extra), sizeof extra - strlen(extra), "input_buffer_bytes = %ld\n",
+                 input_buffer);
     FILE *f = fopen(conf, "w");
     if (f == NULL)
         return 1;
@@ -195,10 +205,10 @@ int main(int argc, char **argv)
            "stall %ld ms%s\n",
            channels, size, seconds, sent, sent / seconds, sent * (double)size / seconds / 1e9,
            stall_ms, stall_first ? " before the flood" : " 0.5 s into it");
-    printf("axybd: VmHWM %.1f MB before, peak %.1f MB; VmRSS after %.1f MB; queue_capacity %d%s; "
-           "oversize_messages %lld, queue_full %lld%s\n",
-           hwm0 / 1024.0, hwm / 1024.0, rss / 1024.0, queue > 0 ? queue : 20,
-           queue > 0 ? "" : " (default)", (long long)last.oversize_messages,
+    printf("axybd: VmHWM %.1f MB before, peak %.1f MB; VmRSS after %.1f MB; input_buffer_bytes "
+           "%ld%s; oversize_messages %lld, queue_full %lld%s\n",
+           hwm0 / 1024.0, hwm / 1024.0, rss / 1024.0, input_buffer > 0 ? input_buffer : 4L << 20,
+           input_buffer > 0 ? "" : " (default)", (long long)last.oversize_messages,
            (long long)last.queue_full, have_status > before ? "" : " (no status after the flood)");
     kill(pid, SIGTERM);
     waitpid(pid, NULL, 0);

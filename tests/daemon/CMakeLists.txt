@@ -7,6 +7,8 @@ endif()
 axyb_add_test(NAME daemon_config SOURCES test_config.c LIBS axybd_core LABELS daemon TIMEOUT 30)
 axyb_add_test(NAME daemon_station SOURCES test_station.c LIBS axybd_core LABELS daemon TIMEOUT 60)
 axyb_add_test(NAME daemon_store SOURCES test_store.c LIBS axybd_core LABELS daemon TIMEOUT 30)
+# The udpm input receiver against liblcm's sender: fragments, oversize, a full buffer.
+axyb_add_test(NAME daemon_lcmrx SOURCES test_lcmrx.c LIBS axybd_core LABELS daemon TIMEOUT 30)
 # The MAC module every signer and axybd share (lcmtypes/axyb_auth.h).
 axyb_add_test(NAME daemon_auth SOURCES test_auth.c LIBS axyb_auth LABELS daemon TIMEOUT 30)
 # [robot] model options: a URDF model_file with base_link/tip_link, length_unit.
@@ -20,7 +22,7 @@ target_include_directories(axybd_harness PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CM
 target_compile_definitions(axybd_harness PRIVATE AXYB_BINARY_DIR="${PROJECT_BINARY_DIR}")
 target_link_libraries(axybd_harness PUBLIC axyb axyb_lcmtypes axyb_auth PkgConfig::LCM ${CMOCKA_LIBRARY}
                       m)
-foreach(t restart notify invalid flood status commands)
+foreach(t restart notify invalid flood stall status commands)
   axyb_add_test(NAME daemon_${t} SOURCES test_${t}.c LIBS axybd_harness axyb_formats
                 LABELS daemon TIMEOUT 90)
   add_dependencies(daemon_${t} axybd)

@@ -57,6 +57,16 @@ static void test_flood_keys_and_url(void **state)
     assert_int_equal(parse("[lcm]\nqueue_capacity = 0\nmax_message_size = 100\n"), -1);
     expect_error(2, "queue_capacity: 0 is out of range");
     expect_error(3, "max_message_size: 100 is out of range");
+    /* The udpm receiver's buffer, and the largest message a quarter of it. */
+    assert_int_equal(cfg.input_buffer_bytes, 4 << 20);
+    assert_int_equal(parse("[lcm]\ninput_buffer_bytes = 65536\nmax_message_size = 16384\n"), 0);
+    assert_int_equal(cfg.input_buffer_bytes, 65536);
+    assert_int_equal(parse("[lcm]\ninput_buffer_bytes = 65536\nmax_message_size = 16385\n"), -1);
+    expect_error(3, "max_message_size: 16385 bytes is over a quarter of [lcm] input_buffer_bytes");
+    assert_int_equal(parse("[lcm]\nmax_message_size = 16777216\n"), -1); /* > 4 MiB / 4 */
+    expect_error(2, "over a quarter");
+    assert_int_equal(parse("[lcm]\ninput_buffer_bytes = 1000\n"), -1);
+    expect_error(2, "input_buffer_bytes: 1000 is out of range");
     /* The provider is checked here; udpm's own options by LCM when it is created. */
     assert_int_equal(parse("[lcm]\nurl = file:///tmp/x.lcm?speed=0\n"), 0);
     assert_int_equal(parse("[lcm]\n\nurl = nonsense://foo\n"), -1);

@@ -1,9 +1,15 @@
-/* A flood of 1 MB messages on both input channels, starting while axybd's loop is stalled for
- * 4 s (AXYBD_DEBUG_STALL_MS + SIGUSR1, standing in for a slow fsync): its peak RSS (VmHWM) stays
- * within 64 MB, the oversize messages and the full input queues are counted in its status, and it
- * collects pairs normally afterwards. Before the bound (LCM queues of 10 000 messages per
- * channel) the same flood took it to gigabytes. Real axybd, real flooding processes, real LCM
- * on loopback. */
+/* Floods on both input channels, starting while axybd's loop is stalled for 4 s
+ * (AXYBD_DEBUG_STALL_MS + SIGUSR1, standing in for a slow fsync): its peak RSS (VmHWM) stays
+ * within 64 MB, the oversize messages and the full input buffer are counted in its status, and
+ * it collects pairs normally afterwards.
+ *  - 1 MB messages on the tracker channel and valid-size (3000-byte) garbage on the joints
+ *    channel: before the bound (LCM queues of 10 000 messages per channel) the 1 MB flood took
+ *    it to gigabytes; the garbage fills the input buffer ([lcm] input_buffer_bytes) during the
+ *    stall, which must be counted (queue_full), not grow.
+ *  - 8 MiB messages (128 datagrams each) on both: liblcm's own receive path reassembles each
+ *    whole before any handler sees it (86 MB peak with queues of 20); axybd's receiver drops
+ *    them at their first datagram.
+ * Real axybd, real flooding processes, real LCM on loopback. */
 #include <setjmp.h>
 #include <signal.h>
 #include <stdarg.h>
@@ -20,8 +26,9 @@
 
 #include "harness.h"
 
-#define PORT     7954
-#define BOUND_KB (64 * 1024)
+#define PORT      7954
+#define PORT_8MIB 7964
+#define BOUND_KB  (64 * 1024)
 
 #if defined(__SANITIZE_ADDRESS__)
 #define SANITIZED 1
@@ -100,10 +107,11 @@ static pid_t flooder(const char *url, const char *channel, size_t size, double s
     _exit(sent > 0 ? 0 : 1);
 }
 
-static void test_flood_with_stalled_loop(void **state)
+/* sizes[0] on AXYB_TRACKER, sizes[1] on AXYB_JOINTS, for seconds, starting 0.1 s into a 4 s
+ * stall. */
+static void flood_stalled(int port, const size_t sizes[2], double seconds, int expect_buffer_full)
 {
-    (void)state;
-    h_init(&h, PORT, NULL);
+    h_init(&h, port, NULL);
     h_live = 1;
     const char *env[] = {"AXYBD_DEBUG_STALL_MS=4000", NULL};
     h_spawn(&h, env);
@@ -111,12 +119,10 @@ static void test_flood_with_stalled_loop(void **state)
     long before = vm_kb(h.pid, "VmHWM:");
     print_message("axybd VmHWM before the flood: %ld kB\n", before);
 
-    /* The stall first: axybd has seen no oversize message yet, so its input queues have their
-     * full [lcm] queue_capacity (the worst case; once it sees them, they shrink). */
     assert_int_equal(kill(h.pid, SIGUSR1), 0);
     usleep(100000);
-    pid_t f1 = flooder(h.url, "AXYB_TRACKER", 1 << 20, 6.0);
-    pid_t f2 = flooder(h.url, "AXYB_JOINTS", 1 << 20, 6.0);
+    pid_t f1 = flooder(h.url, "AXYB_TRACKER", sizes[0], seconds);
+    pid_t f2 = flooder(h.url, "AXYB_JOINTS", sizes[1], seconds);
     int st1, st2;
     assert_int_equal(waitpid(f1, &st1, 0), f1);
     assert_int_equal(waitpid(f2, &st2, 0), f2);
@@ -128,19 +134,24 @@ static void test_flood_with_stalled_loop(void **state)
     assert_int_equal(h_wait_status(&h, 3000), 0);
     long hwm = vm_kb(h.pid, "VmHWM:"), rss = vm_kb(h.pid, "VmRSS:");
     print_message("axybd after the flood: VmHWM %ld kB, VmRSS %ld kB; oversize %lld, queue "
-                  "full %lld\n",
-                  hwm, rss, (long long)h.status->oversize_messages,
-                  (long long)h.status->queue_full);
+                  "full %lld, undecodable %lld\n",
+                  hwm, rss, (long long)h.status->oversize_messages, (long long)h.status->queue_full,
+                  (long long)h.status->undecodable_messages);
     assert_true(hwm > 0);
     if (!SANITIZED && hwm > BOUND_KB)
         fail_msg("peak RSS %ld kB over the %d kB bound (see %s)", hwm, BOUND_KB, h.log);
     assert_true(h.status->oversize_messages > 0);
-    assert_true(h.status->queue_full > 0); /* the queues filled during the stall */
-    assert_non_null(strstr(h.status->last_error, "oversize message"));
+    if (expect_buffer_full) {
+        /* the garbage filled the buffer during the stall; what was queued was then decoded */
+        assert_true(h.status->queue_full > 0);
+        assert_true(h.status->undecodable_messages > 0);
+    }
+    const char *le = h.status->last_error;
+    if (strstr(le, "oversize message") == NULL && strstr(le, "input buffer full") == NULL)
+        fail_msg("last_error does not say what was dropped: '%s'", le);
 
-    /* And it works normally afterwards (its queues are back to their capacity 2 s after the
-     * last oversize message). */
-    h_pump(&h, 2500);
+    /* And it works normally afterwards. */
+    h_pump(&h, 500);
     for (int k = 0; k < 4; k++)
         h_station(&h, k, 0.6, 0.3, 200);
     if (h_wait_pairs(&h, 3, 5000) != 0)
@@ -149,10 +160,25 @@ static void test_flood_with_stalled_loop(void **state)
     assert_true(WIFEXITED(stop) && WEXITSTATUS(stop) == 0);
 }
 
+static void test_flood_1mb_with_stalled_loop(void **state)
+{
+    (void)state;
+    const size_t sizes[2] = {1 << 20, 3000};
+    flood_stalled(PORT, sizes, 5.0, 1);
+}
+
+static void test_flood_8mib_with_stalled_loop(void **state)
+{
+    (void)state;
+    const size_t sizes[2] = {8 << 20, 8 << 20};
+    flood_stalled(PORT_8MIB, sizes, 5.0, 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test_teardown(test_flood_with_stalled_loop, stop_daemon),
+        cmocka_unit_test_teardown(test_flood_1mb_with_stalled_loop, stop_daemon),
+        cmocka_unit_test_teardown(test_flood_8mib_with_stalled_loop, stop_daemon),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
