@@ -6,7 +6,10 @@
  *  2. Latency: from the moment the sample completing a station window is published to the
  *     arrival of the calibration it triggers (default method auto).
  *  3. Throughput: bursts at increasing rates; ingested count from the daemon's status (rate x
- *     interval), compared with what was sent.
+ *     interval), compared with what was sent; and exactly, from the totals axybd logs when its
+ *     LCM link closes (a SIGHUP after each burst closes and reopens it; "n/a" for a daemon
+ *     that logs no totals). The status figure is approximate: a status the benchmark's own
+ *     LCM queue lost while it was publishing merges two intervals.
  *  4. Peak RSS: VmHWM from /proc/PID/status at the end.
  *
  * Usage: bench_daemon [--seconds S] [--port P] [--axybd PATH] [--recv-buf BYTES]
@@ -209,6 +212,42 @@ static long proc_kb(pid_t pid, const char *key)
     if (f)
         fclose(f);
     return v;
+}
+
+/* The totals of the last "inputs: N tracker and M joint samples valid" line of axybd's log, and
+ * how many such lines there are (0: none, e.g. a daemon that does not log them). */
+static int log_totals(const char *path, long long *taken)
+{
+    FILE *f = fopen(path, "r");
+    if (f == NULL)
+        return 0;
+    char line[1024];
+    int n = 0;
+    while (fgets(line, sizeof line, f)) {
+        const char *p = strstr(line, "inputs: ");
+        long long t, j;
+        if (p && sscanf(p, "inputs: %lld tracker and %lld joint samples valid", &t, &j) == 2) {
+            *taken = t + j;
+            n++;
+        }
+    }
+    fclose(f);
+    return n;
+}
+
+/* SIGHUP: axybd logs the totals since the last reload (its link closes and reopens). The
+ * number taken since then, or -1 when the daemon logs none. */
+static long long reload_totals(bench *b, const char *logp)
+{
+    long long taken = -1;
+    int before = log_totals(logp, &taken);
+    kill(b->pid, SIGHUP);
+    for (int i = 0; i < 40; i++) {
+        pump_until(b, mono() + 0.05);
+        if (log_totals(logp, &taken) > before)
+            return taken;
+    }
+    return -1;
 }
 
 static int cmp_double(const void *a, const void *b)
@@ -486,6 +525,8 @@ int main(int argc, char **argv)
     }
     const double rates[] = {2000, 10000, 20000, 50000, 100000};
     double best = 0;
+    if (!cpu_only)
+        reload_totals(&b, logp); /* the counts start afresh for the first burst */
     for (size_t r = 0; r < sizeof rates / sizeof rates[0] && !cpu_only; r++) {
         pump_until(&b, mono() + 1.2);
         double before = b.ingested;
@@ -513,8 +554,16 @@ int main(int argc, char **argv)
         }
         pump_until(&b, mono() + 2.5); /* two status periods cover the burst */
         double got = b.ingested - before, sent = 2.0 * n;
-        printf("throughput: sent %.0f msg/s for 2 s%s: ingested %.0f of %.0f (%.2f %%)\n", rates[r],
-               stall_ms > 0 ? ", the loop stalled once" : "", got, sent, 100 * got / sent);
+        long long exact = reload_totals(&b, logp);
+        char ex[64] = "n/a";
+        if (exact >= 0)
+            snprintf(ex, sizeof ex, "%lld (%.2f %%)", exact, 100 * exact / sent);
+        printf("throughput: sent %.0f msg/s for 2 s%s: ingested %.0f of %.0f (%.2f %%) by "
+               "status; exactly %s\n",
+               rates[r], stall_ms > 0 ? ", the loop stalled once" : "", got, sent, 100 * got / sent,
+               ex);
+        if (exact >= 0)
+            got = (double)exact;
         if (got >= 0.999 * sent)
             best = rates[r];
     }
