@@ -394,7 +394,11 @@ static void on_fragment(lcmrx *rx, size_t sz, const struct sockaddr_in *from)
         p += cl;
         len -= cl;
         sl = slot_take(rx, from);
+        /* Zeroed: a repeated fragment counts like a new one (as in liblcm), so a message can
+         * complete with a hole, which must not hold stale heap bytes. */
         sl->n = node_new(size, s);
+        if (sl->n != NULL)
+            memset(sl->n->data, 0, size);
         if (sl->n == NULL) {
             count(rx, &rx->c.dropped);
             return;
@@ -464,8 +468,15 @@ static void *reader(void *arg)
             msg.msg_control = ctl.buf;
             msg.msg_controllen = sizeof ctl.buf;
             ssize_t sz = recvmsg(rx->sock, &msg, MSG_DONTWAIT);
-            if (sz < 0)
+            if (sz < 0) {
+                if (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) {
+                    /* not expected on a UDP socket; no busy loop if it persists */
+                    count(rx, &rx->c.bad);
+                    struct timespec ms = {0, 1000000};
+                    nanosleep(&ms, NULL);
+                }
                 break; /* EAGAIN: all read */
+            }
             for (struct cmsghdr *cm = CMSG_FIRSTHDR(&msg); cm; cm = CMSG_NXTHDR(&msg, cm)) {
                 if (cm->cmsg_level == SOL_SOCKET && cm->cmsg_type == SO_RXQ_OVFL) {
                     uint32_t drops;
