@@ -21,6 +21,7 @@
 
 #include "axyb/solve.h"
 #include "axyb/formats.h"
+#include "lcmrx.h"
 
 #define MAX_LINE 200 /* inih's INI_MAX_LINE: the buffer our reader fills */
 #define MAX_SEEN 128
@@ -458,8 +459,13 @@ static void check_lcm_url(config_errors *errs, const config *c)
     if (sep != NULL) {
         size_t n = (size_t)(sep - c->lcm_url);
         for (size_t i = 0; i < sizeof providers / sizeof providers[0]; i++) {
-            if (strlen(providers[i]) == n && strncmp(providers[i], c->lcm_url, n) == 0)
+            if (strlen(providers[i]) == n && strncmp(providers[i], c->lcm_url, n) == 0) {
+                /* udpm inputs are read by lcmrx, which must be able to join the group */
+                char why[CONFIG_STR + 96];
+                if (lcmrx_is_udpm(c->lcm_url) && lcmrx_check_url(c->lcm_url, why, sizeof why) != 0)
+                    error_add(errs, c->lcm_url_line, "url: %s", why);
                 return;
+            }
         }
     }
     error_add(errs, c->lcm_url_line,

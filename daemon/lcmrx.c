@@ -127,6 +127,17 @@ static int parse_url(const char *url, struct in_addr *addr, int *port, int *rcvb
     return 0;
 }
 
+int lcmrx_check_url(const char *url, char *err, size_t err_len)
+{
+    struct in_addr group;
+    int port, rcvbuf;
+    if (!lcmrx_is_udpm(url)) {
+        snprintf(err, err_len, "%s: not a udpm URL", url ? url : "(null)");
+        return -1;
+    }
+    return parse_url(url, &group, &port, &rcvbuf, err, err_len);
+}
+
 lcmrx *lcmrx_open(const char *url, size_t buffer_bytes, size_t max_message_size, char *err,
                   size_t err_len)
 {

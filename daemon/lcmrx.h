@@ -44,6 +44,9 @@ typedef struct lcmrx lcmrx;
 
 /* Whether url (an LCM URL) is udpm, the provider lcmrx reads. */
 int lcmrx_is_udpm(const char *url);
+/* Whether a udpm URL is one lcmrx_open can use (a multicast IPv4 address, a port): 0, or -1
+ * with err filled. --check-config and config_parse run it. */
+int lcmrx_check_url(const char *url, char *err, size_t err_len);
 /* Parses a udpm URL (udpm://ADDR:PORT?recv_buf_size=N&...), opens and joins the multicast
  * group as liblcm does. buffer_bytes caps the queued messages; max_message_size is the largest
  * payload accepted. NULL with err filled on failure. */

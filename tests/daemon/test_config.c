@@ -69,6 +69,11 @@ static void test_flood_keys_and_url(void **state)
     expect_error(2, "input_buffer_bytes: 1000 is out of range");
     /* The provider is checked here; udpm's own options by LCM when it is created. */
     assert_int_equal(parse("[lcm]\nurl = file:///tmp/x.lcm?speed=0\n"), 0);
+    assert_int_equal(parse("[lcm]\nurl = udpm://239.255.76.67:7667?ttl=0\n"), 0);
+    assert_int_equal(parse("[lcm]\nurl = udpm://10.1.2.3:7667\n"), -1); /* not multicast */
+    expect_error(2, "'10.1.2.3' is not a multicast IPv4 address");
+    assert_int_equal(parse("[lcm]\nurl = udpm://239.255.76.67:0\n"), -1);
+    expect_error(2, "bad port");
     assert_int_equal(parse("[lcm]\n\nurl = nonsense://foo\n"), -1);
     expect_error(3, "is not an LCM URL");
     assert_int_equal(parse("[state]\ndirectory = var/lib/axyb\n"), -1);
