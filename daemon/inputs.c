@@ -40,9 +40,9 @@ struct inputs {
     axyb_auth_key key;
     input in[2]; /* 0 tracker, 1 joints */
 
-    uint64_t rx_oversize, rx_dropped; /* the receiver's counts when last noted */
-    int queue_capacity;               /* per LCM subscription, messages */
-    int max_message_size;             /* bytes; larger payloads are dropped before decoding */
+    uint64_t rx_oversize, rx_dropped, rx_kernel; /* the receiver's counts when last noted */
+    int queue_capacity;                          /* per LCM subscription, messages */
+    int max_message_size; /* bytes; larger payloads are dropped before decoding */
     inputs_counters c;
 };
 
@@ -447,9 +447,18 @@ void inputs_get_counters(inputs *in, inputs_counters *out)
             note(in, "lcm", why);
             in->rx_dropped = rc.dropped;
         }
+        if (rc.kernel_drops != in->rx_kernel) {
+            snprintf(why, sizeof why,
+                     "socket buffer full: %llu datagrams dropped by the kernel (faster than the "
+                     "input reader)",
+                     (unsigned long long)rc.kernel_drops);
+            note(in, "lcm", why);
+            in->rx_kernel = rc.kernel_drops;
+        }
         *out = in->c;
         out->oversize += rc.oversize;
-        out->queue_full += rc.dropped;
+        /* Losses either side of the reader thread: its buffer full, or the kernel's. */
+        out->queue_full += rc.dropped + rc.kernel_drops;
     } else {
         *out = in->c;
     }

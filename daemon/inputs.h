@@ -39,7 +39,8 @@ typedef struct inputs inputs;
 
 /* Subscribes / opens drivers. model_joints: the joint count the robot model expects. With rx
  * (a udpm URL) the LCM inputs are subscribed there (before lcmrx_start), and its counters
- * (every channel's) join inputs_get_counters' oversize and queue_full; else on lcm. */
+ * (every channel's) join inputs_get_counters' oversize and queue_full (its buffer's drops and the
+ * kernel's on its socket); else on lcm. */
 inputs *inputs_open(const config *cfg, int model_joints, lcm_t *lcm, lcmrx *rx,
                     const inputs_callbacks *cb, char *err, size_t err_len);
 void inputs_close(inputs *in);

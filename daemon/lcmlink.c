@@ -39,7 +39,7 @@ void lcmlink_close(axybd *d)
                    "(totals)",
                    (unsigned long long)ic.tracker_msgs, (unsigned long long)ic.joint_msgs,
                    (unsigned long long)ic.oversize,
-                   d->rx ? "lost to a full input buffer" : "input queue found full",
+                   d->rx ? "lost to a full input or socket buffer" : "input queue found full",
                    (unsigned long long)ic.queue_full, d->rx ? "" : " times");
     }
     inputs_close(d->in);

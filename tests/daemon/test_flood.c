@@ -147,7 +147,8 @@ static void flood_stalled(int port, const size_t sizes[2], double seconds, int e
         assert_true(h.status->undecodable_messages > 0);
     }
     const char *le = h.status->last_error;
-    if (strstr(le, "oversize message") == NULL && strstr(le, "input buffer full") == NULL)
+    if (strstr(le, "oversize message") == NULL && strstr(le, "input buffer full") == NULL &&
+        strstr(le, "socket buffer full") == NULL)
         fail_msg("last_error does not say what was dropped: '%s'", le);
 
     /* And it works normally afterwards. */

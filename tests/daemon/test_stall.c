@@ -47,8 +47,8 @@ static int64_t real_us(void)
     return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
 }
 
-/* The last "inputs: N tracker and M joint samples valid; K oversize; lost to a full input
- * buffer L" line of the daemon's log. */
+/* The last "inputs: N tracker and M joint samples valid; K oversize; lost to a full input or
+ * socket buffer L" line of the daemon's log. */
 static int read_totals(const char *log, long long *tracker, long long *joints, long long *lost)
 {
     FILE *f = fopen(log, "r");
@@ -61,7 +61,7 @@ static int read_totals(const char *log, long long *tracker, long long *joints, l
         long long t, j, o, l;
         if (p && sscanf(p,
                         "inputs: %lld tracker and %lld joint samples valid; %lld oversize; lost "
-                        "to a full input buffer %lld",
+                        "to a full input or socket buffer %lld",
                         &t, &j, &o, &l) == 4) {
             *tracker = t;
             *joints = j;
