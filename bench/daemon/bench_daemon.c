@@ -6,11 +6,14 @@
  *  2. Latency: from the moment the sample completing a station window is published to the
  *     arrival of the calibration it triggers (default method auto).
  *  3. Throughput: bursts at increasing rates; ingested count from the daemon's status (rate x
- *     interval), compared with what was sent.
+ *     interval), compared with what was sent; and exactly, from the totals axybd logs when its
+ *     LCM link closes (a SIGHUP after each burst closes and reopens it; "n/a" for a daemon
+ *     that logs no totals). The status figure is approximate: a status the benchmark's own
+ *     LCM queue lost while it was publishing merges two intervals.
  *  4. Peak RSS: VmHWM from /proc/PID/status at the end.
  *
  * Usage: bench_daemon [--seconds S] [--port P] [--axybd PATH] [--recv-buf BYTES]
- *                     [--batch-ms MS] [--bare] [--cpu-only] [--key-file F]
+ *                     [--batch-ms MS] [--bare] [--cpu-only] [--key-file F] [--stall-ms MS]
  * --recv-buf appends LCM's recv_buf_size=BYTES to the daemon's URL (SO_RCVBUF; the kernel caps it
  * at net.core.rmem_max). --batch-ms sets the daemon's [lcm] batch_ms. --bare runs, instead of
  * axybd, a subscriber that does nothing per message (this program in its --subscriber role: the
@@ -18,7 +21,9 @@
  * long), and measures only the CPU phase: the floor that LCM itself costs at these rates.
  * --cpu-only skips the throughput bursts (quicker comparisons). --key-file F signs every message
  * with the key in F and gives axybd the same [lcm] key_file, so it checks every MAC (the cost of
- * authenticated inputs); it also times the check alone in this process (ns per message). */
+ * authenticated inputs); it also times the check alone in this process (ns per message).
+ * --stall-ms MS stalls the daemon's loop for MS 0.5 s into each throughput burst
+ * (AXYBD_DEBUG_STALL_MS + SIGUSR1, standing in for a slow fsync): what a stall costs in input. */
 #include <errno.h>
 #include <fcntl.h>
 #include <math.h>
@@ -209,6 +214,42 @@ static long proc_kb(pid_t pid, const char *key)
     return v;
 }
 
+/* The totals of the last "inputs: N tracker and M joint samples valid" line of axybd's log, and
+ * how many such lines there are (0: none, e.g. a daemon that does not log them). */
+static int log_totals(const char *path, long long *taken)
+{
+    FILE *f = fopen(path, "r");
+    if (f == NULL)
+        return 0;
+    char line[1024];
+    int n = 0;
+    while (fgets(line, sizeof line, f)) {
+        const char *p = strstr(line, "inputs: ");
+        long long t, j;
+        if (p && sscanf(p, "inputs: %lld tracker and %lld joint samples valid", &t, &j) == 2) {
+            *taken = t + j;
+            n++;
+        }
+    }
+    fclose(f);
+    return n;
+}
+
+/* SIGHUP: axybd logs the totals since the last reload (its link closes and reopens). The
+ * number taken since then, or -1 when the daemon logs none. */
+static long long reload_totals(bench *b, const char *logp)
+{
+    long long taken = -1;
+    int before = log_totals(logp, &taken);
+    kill(b->pid, SIGHUP);
+    for (int i = 0; i < 40; i++) {
+        pump_until(b, mono() + 0.05);
+        if (log_totals(logp, &taken) > before)
+            return taken;
+    }
+    return -1;
+}
+
 static int cmp_double(const void *a, const void *b)
 {
     double x = *(const double *)a, y = *(const double *)b;
@@ -285,19 +326,22 @@ int main(int argc, char **argv)
     const char *axybd = AXYB_BINARY_DIR "/daemon/axybd";
     long recv_buf = 0;
     int batch_ms = -1, bare = 0, cpu_only = 0;
+    long stall_ms = 0;
     const char *key_file = NULL;
     for (int i = 1; i < argc; i++) {
         if (strcmp(argv[i], "--help") == 0) {
             printf(
                 "usage: bench_daemon [--seconds S] [--port P] [--axybd PATH] [--recv-buf BYTES]\n"
                 "                    [--batch-ms MS] [--bare] [--cpu-only] [--key-file F]\n"
+                "                    [--stall-ms MS]\n"
                 "CPU at 1 kHz tracker + 1 kHz joints, station-end -> calibration latency,\n"
                 "throughput and peak RSS of axybd on its own loopback LCM port.\n"
                 "  --bare      a do-nothing LCM subscriber instead of axybd (LCM's own floor)\n"
                 "  --cpu-only  skip the throughput bursts\n"
                 "  --batch-ms  the daemon's [lcm] batch_ms\n"
                 "  --recv-buf  LCM's recv_buf_size for the daemon's URL\n"
-                "  --key-file  sign every message with the key in F; axybd checks them\n");
+                "  --key-file  sign every message with the key in F; axybd checks them\n"
+                "  --stall-ms  stall the daemon's loop this long 0.5 s into each burst\n");
             return 0;
         }
         if (strcmp(argv[i], "--bare") == 0) {
@@ -324,6 +368,8 @@ int main(int argc, char **argv)
             recv_buf = atol(argv[i + 1]);
         else if (strcmp(argv[i], "--key-file") == 0)
             key_file = argv[i + 1];
+        else if (strcmp(argv[i], "--stall-ms") == 0)
+            stall_ms = atol(argv[i + 1]);
         else {
             fprintf(stderr, "bench_daemon: unknown option %s\n", argv[i]);
             return 2;
@@ -388,6 +434,10 @@ int main(int argc, char **argv)
             snprintf(ms, sizeof ms, "%d", batch_ms > 0 ? batch_ms : 0);
             execl("/proc/self/exe", "bench_daemon", "--subscriber", sub_url, ms, (char *)NULL);
         }
+        char stall_env[64];
+        snprintf(stall_env, sizeof stall_env, "AXYBD_DEBUG_STALL_MS=%ld", stall_ms);
+        if (stall_ms > 0)
+            putenv(stall_env);
         execl(axybd, "axybd", "--config", conf, (char *)NULL);
         _exit(127);
     }
@@ -449,7 +499,10 @@ int main(int argc, char **argv)
     double th_sum = 0;
     for (int i = 0; i < nth; i++) {
         printf("cpu: thread %d (%s): %.2f %% (schedstat)\n", i,
-               i == 0 ? "main loop" : "LCM receive", 100 * (th1[i] - th0[i]) / (t1 - t0));
+               i == 0 ? "main loop"
+               : bare ? "LCM receive"
+                      : "input reader",
+               100 * (th1[i] - th0[i]) / (t1 - t0));
         th_sum += th1[i] - th0[i];
     }
     printf("cpu: all threads %.2f %% (schedstat)\n", 100 * th_sum / (t1 - t0));
@@ -472,6 +525,8 @@ int main(int argc, char **argv)
     }
     const double rates[] = {2000, 10000, 20000, 50000, 100000};
     double best = 0;
+    if (!cpu_only)
+        reload_totals(&b, logp); /* the counts start afresh for the first burst */
     for (size_t r = 0; r < sizeof rates / sizeof rates[0] && !cpu_only; r++) {
         pump_until(&b, mono() + 1.2);
         double before = b.ingested;
@@ -481,7 +536,12 @@ int main(int argc, char **argv)
         double tb = mono();
         /* Paced in 1 ms slices (sleeping, not spinning: the daemon needs the CPU). */
         int per_ms = (int)(rates[r] / 2 / 1000);
+        int stalled = stall_ms <= 0;
         for (int i = 0; i < n; i += per_ms) {
+            if (!stalled && mono() - tb >= 0.5) {
+                kill(b.pid, SIGUSR1);
+                stalled = 1;
+            }
             for (int j = 0; j < per_ms && i + j < n; j++)
                 publish(&b, q, real_us());
             double next = tb + (i + per_ms) * 2.0 / rates[r];
@@ -494,8 +554,16 @@ int main(int argc, char **argv)
         }
         pump_until(&b, mono() + 2.5); /* two status periods cover the burst */
         double got = b.ingested - before, sent = 2.0 * n;
-        printf("throughput: sent %.0f msg/s for 2 s: ingested %.0f of %.0f (%.2f %%)\n", rates[r],
-               got, sent, 100 * got / sent);
+        long long exact = reload_totals(&b, logp);
+        char ex[64] = "n/a";
+        if (exact >= 0)
+            snprintf(ex, sizeof ex, "%lld (%.2f %%)", exact, 100 * exact / sent);
+        printf("throughput: sent %.0f msg/s for 2 s%s: ingested %.0f of %.0f (%.2f %%) by "
+               "status; exactly %s\n",
+               rates[r], stall_ms > 0 ? ", the loop stalled once" : "", got, sent, 100 * got / sent,
+               ex);
+        if (exact >= 0)
+            got = (double)exact;
         if (got >= 0.999 * sent)
             best = rates[r];
     }
