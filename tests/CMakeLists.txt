@@ -16,3 +16,5 @@ foreach(dir IN LISTS dirs)
 endforeach()
 # Kinematic calibration (issue 14).
 add_subdirectory(kinematics)
+# Calibration from continuous motion (issue 13): the time offset between the streams.
+add_subdirectory(timesync)
