@@ -7,6 +7,8 @@ add_library(axyb_formats STATIC
   src/calibration.c)
 # The kinematic calibration's JSON (issue 14).
 target_sources(axyb_formats PRIVATE src/kinematics_json.c)
+# Timestamped tracker/joint CSVs and the "time_offset" JSON block (issue 13).
+target_sources(axyb_formats PRIVATE src/streams.c)
 target_include_directories(axyb_formats
                            PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -473,6 +473,7 @@ struct Fine {
 // sums of squared rotation and position residuals (for the noise estimate) over the selection.
 struct Linearised {
     Mat13 H;
+    Mat13 M; // sum of g_i g_i^T, g_i = J_i^T r_i: the "meat" of the sandwich covariance
     Vec13 g;
     double cost = 0.0, ss_rot = 0.0, ss_pos = 0.0;
     size_t n = 0;
@@ -501,6 +502,7 @@ Linearised linearise(const axyb_robot_model *model, const axyb_stream_pose *tr,
 {
     Linearised L;
     L.H.setZero();
+    L.M.setZero();
     L.g.setZero();
     const double hd = 0.01; // ms, central difference in delta (the cubic is C1 at the knots)
     const double hr = 1e-6; // rad
@@ -534,7 +536,9 @@ Linearised linearise(const axyb_robot_model *model, const axyb_stream_pose *tr,
         J.col(12) =
             (residual(A, Bp, f.T, f.Y, wr, wp) - residual(A, Bm, f.T, f.Y, wr, wp)) / (2 * hd);
         L.H.noalias() += J.transpose() * J;
-        L.g.noalias() += J.transpose() * r;
+        const Vec13 gi = J.transpose() * r;
+        L.g += gi;
+        L.M.noalias() += gi * gi.transpose();
         L.cost += r.squaredNorm();
         L.ss_rot += r.head<3>().squaredNorm() / (wr * wr);
         L.ss_pos += r.tail<3>().squaredNorm() / (wp * wp);
@@ -612,10 +616,15 @@ axyb_status refine_offset(const axyb_robot_model *model, const axyb_stream_pose 
         if ((!moved || std::fabs(step * dx[12]) < 1e-4) && !noise_changed)
             break;
     }
-    // Covariance at the final state: the inverse normal matrix, delta's entry last.
+    // Covariance at the final state, delta's entry last: the sandwich H^-1 M H^-1 rather than
+    // H^-1 alone. Timestamp jitter moves a pose along its own velocity, exactly the direction of
+    // the delta column, so the pose noise is neither isotropic nor the same for every pair; H^-1
+    // with isotropic sigmas then understates delta's spread (by ~1.6x at 1 ms jitter in
+    // tests/timesync), the sandwich does not depend on the noise model being right.
     select(model, tr, nt, js, nj, f->delta_ms, opt, edge, &sel, nullptr, nullptr);
     L = linearise(model, tr, js, nj, sel, *f);
-    const Mat13 C = L.H.ldlt().solve(Mat13::Identity());
+    const Mat13 Hi = L.H.ldlt().solve(Mat13::Identity());
+    const Mat13 C = Hi * L.M * Hi;
     f->std_ms = C(12, 12) > 0 && std::isfinite(C(12, 12)) ? std::sqrt(C(12, 12)) : 0.0;
     if (std::fabs(f->delta_ms) > opt->max_offset_ms)
         return set_error(err, AXYB_EDEGENERATE, -1,

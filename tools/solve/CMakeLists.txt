@@ -3,4 +3,6 @@
 add_executable(axyb-solve solve.c)
 # --kinematics (issue 14).
 target_sources(axyb-solve PRIVATE solve_kinematics.c)
+# --streams (issue 13).
+target_sources(axyb-solve PRIVATE solve_streams.c)
 target_link_libraries(axyb-solve PRIVATE axyb_tool_common axyb_formats axyb m)

@@ -15,6 +15,7 @@
 #include "escape.h"
 #include "model_args.h"
 #include "solve_kinematics.h"
+#include "solve_streams.h"
 
 enum {
     EXIT_OK = 0,
@@ -60,6 +61,19 @@ static const char help_text[] =
     "                    model (OUT.ini, a DH model; beta_rad keys for Hayati's tilts) or a\n"
     "                    URDF (OUT.urdf: --model's URDF with the chain's joint origins and the\n"
     "                    tip adjusted), written to OUT.tmp and renamed, after the JSON.\n"
+    "  --streams TRACKER with --model: calibration from continuous motion. TRACKER is a\n"
+    "                    CSV of timestamped tracker samples (utime,a_tx,a_ty,a_tz,a_qw,a_qx,\n"
+    "                    a_qy,a_qz; optional visible 0|1, sigma_pos, sigma_rot_rad|deg), FILE a\n"
+    "                    CSV of timestamped joint samples (utime,q1..qN), utime in integer\n"
+    "                    microseconds on each stream's own clock. Estimates the time offset\n"
+    "                    (cross-correlation of angular speeds, then jointly with X and Y by\n"
+    "                    maximum likelihood, joints interpolated piecewise-cubically), forms\n"
+    "                    pairs away from dropouts, gaps and high accelerations every 20 ms, and\n"
+    "                    solves; the output adds \"time_offset\": {\"tracker_late_ms\",\n"
+    "                    \"std_ms\"} (positive: the tracker's timestamps are later than the\n"
+    "                    joints' for the same instant). tools/axyb-log2csv makes both files\n"
+    "                    from an axyb-record log.\n"
+    "  --max-offset-ms D with --streams: the offset's search range +-D ms (default 100)\n"
     "  --sigma-rot DEG   ml/auto: known rotation noise (1 sigma, degrees) of A; default:\n"
     "                    estimated from the data. Per-pair sigma_rot_* columns override it.\n"
     "  --sigma-pos LEN   ml/auto: known position noise (1 sigma, length unit of the file) of\n"
@@ -130,7 +144,8 @@ static const char help_text[] =
     "  axyb-solve --method zhuang puma-exact.csv\n"
     "  axyb-solve puma-noisy.csv\n"
     "  axyb-solve --model puma560 puma-joints.csv\n"
-    "  axyb-solve --method li puma-exact.json\n";
+    "  axyb-solve --method li puma-exact.json\n"
+    "  axyb-solve --model ur5e --streams streams-tracker.csv streams-joints.csv\n";
 
 __attribute__((format(printf, 1, 2))) static int usage_error(const char *fmt, ...)
 {
@@ -336,6 +351,8 @@ typedef struct solve_args {
     model_args margs;        /* --model and its options */
     axyb_options opt;
     size_t max_pairs;
+    const char *streams;  /* --streams TRACKER: FILE is then the joints CSV */
+    double max_offset_ms; /* --max-offset-ms */
 } solve_args;
 
 /* Returns -1 to go on, else the exit status. */
@@ -350,6 +367,8 @@ static int solve_parse_args(int argc, char **argv, solve_args *a)
                                              {"robust", required_argument, NULL, 'R'},
                                              {"tol", required_argument, NULL, 't'},
                                              {"max-pairs", required_argument, NULL, 'P'},
+                                             {"streams", required_argument, NULL, 'S'},
+                                             {"max-offset-ms", required_argument, NULL, 'O'},
                                              {"help", no_argument, NULL, 'h'},
                                              {NULL, 0, NULL, 0}};
     axyb_options_default(&a->opt);
@@ -360,6 +379,8 @@ static int solve_parse_args(int argc, char **argv, solve_args *a)
     model_args_init(&a->margs);
     a->file = NULL;
     a->max_pairs = SOLVE_DEFAULT_MAX_PAIRS;
+    a->streams = NULL;
+    a->max_offset_ms = 100.0;
     int c;
     double v;
     opterr = 0;
@@ -417,6 +438,14 @@ static int solve_parse_args(int argc, char **argv, solve_args *a)
             a->max_pairs = (size_t)n;
             break;
         }
+        case 'S':
+            a->streams = optarg;
+            break;
+        case 'O':
+            if (solve_number(optarg, &v) != 0 || !(v > 0))
+                return usage_error("--max-offset-ms '%s': expected milliseconds > 0", optarg);
+            a->max_offset_ms = v;
+            break;
         case 'h':
             fputs(help_text, stdout);
             return EXIT_OK;
@@ -435,10 +464,16 @@ static int solve_parse_args(int argc, char **argv, solve_args *a)
     }
     if (a->kinematics && a->model == NULL)
         return usage_error("%s needs --model", "--kinematics");
+    if (a->streams != NULL && a->model == NULL)
+        return usage_error("%s needs --model", "--streams");
+    if (a->streams != NULL && a->kinematics)
+        return usage_error("%s", "--streams and --kinematics do not go together");
     if (a->write_model != NULL && !a->kinematics)
         return usage_error("%s needs --kinematics", "--write-model");
     if (optind != argc - 1)
-        return usage_error("%s", optind >= argc ? "expected one FILE" : "expected only one FILE");
+        return usage_error("%s", a->streams != NULL ? "--streams TRACKER needs one JOINTS file"
+                                 : optind >= argc   ? "expected one FILE"
+                                                    : "expected only one FILE");
     a->file = argv[optind];
     return -1;
 }
@@ -464,6 +499,30 @@ static int solve_print(const char *json)
     return EXIT_OK;
 }
 
+/* --streams: FILE (the joints) is read, the tracker file next, within the same caps. */
+static int solve_run_streams(const solve_args *a, const axyb_robot_model *model, const char *jname,
+                             char *jtext, size_t jlen)
+{
+    const char *tname = strcmp(a->streams, "-") == 0 ? "<stdin>" : a->streams;
+    char *ttext = NULL, why[160];
+    size_t tlen = 0;
+    int line = 0;
+    int rc = solve_read_file(a->streams, a->max_pairs, &ttext, &tlen, &line, why, sizeof why);
+    if (rc != 0) {
+        put_escaped(tname);
+        if (rc == -1)
+            fprintf(stderr, ":%d: %s\n", line, why);
+        else
+            fprintf(stderr, ": cannot read: %s\n", strerror(rc));
+        free(jtext);
+        return EXIT_INPUT;
+    }
+    rc = solve_streams(tname, ttext, tlen, jname, jtext, jlen, model, &a->opt, a->max_offset_ms);
+    free(ttext);
+    free(jtext);
+    return rc;
+}
+
 static int solve_run(const solve_args *a)
 {
     const char *name = strcmp(a->file, "-") == 0 ? "<stdin>" : a->file;
@@ -487,6 +546,8 @@ static int solve_run(const solve_args *a)
         fprintf(stderr, ": cannot read: %s\n", strerror(rc));
         return EXIT_INPUT;
     }
+    if (a->streams != NULL)
+        return solve_run_streams(a, &model, name, text, len);
     axyb_pose_set set;
     axyb_error err;
     axyb_status st = axyb_poses_parse_flags(text, len, a->model ? &model : NULL, a->opt.tol,

@@ -1,0 +1,134 @@
+/* axyb-solve --streams (issue 13): parse both CSVs (axyb/streams.h), check them with the file
+ * lines at hand, estimate the offset and solve (axyb_stream_solve), print the calibration JSON
+ * with its "time_offset" block. */
+#include "solve_streams.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "axyb/formats.h"
+#include "axyb/streams.h"
+#include "escape.h"
+
+enum { S_OK = 0, S_FAIL = 1, S_INPUT = 2, S_DEGENERATE = 3 };
+
+static void located(const char *name, int line, const char *message)
+{
+    escape_fputs(name, stderr);
+    if (line > 0)
+        fprintf(stderr, ":%d", line);
+    fputs(": ", stderr);
+    escape_fputs(message, stderr);
+    fputc('\n', stderr);
+}
+
+static int print_json(char *json)
+{
+    if (json == NULL) {
+        fputs("axyb-solve: out of memory formatting the JSON\n", stderr);
+        return S_FAIL;
+    }
+    int bad = fputs(json, stdout) < 0 || fputc('\n', stdout) < 0 || fflush(stdout) != 0;
+    free(json);
+    if (bad) {
+        fputs("axyb-solve: writing stdout failed\n", stderr);
+        return S_FAIL;
+    }
+    return S_OK;
+}
+
+int solve_streams(const char *tname, const char *tracker_text, size_t tlen, const char *jname,
+                  const char *joints_text, size_t jlen, const axyb_robot_model *model,
+                  const axyb_options *opt, double max_offset_ms)
+{
+    axyb_tracker_stream ts;
+    axyb_joint_stream js;
+    axyb_error err;
+    if (axyb_tracker_csv_parse(tracker_text, tlen, opt->tol, &ts, &err) != AXYB_OK) {
+        located(tname, err.line, err.message);
+        return err.status == AXYB_ENOMEM ? S_FAIL : S_INPUT;
+    }
+    if (axyb_joints_csv_parse(joints_text, jlen, model->joints, &js, &err) != AXYB_OK) {
+        located(jname, err.line, err.message);
+        axyb_tracker_stream_free(&ts);
+        return err.status == AXYB_ENOMEM ? S_FAIL : S_INPUT;
+    }
+    int rc = S_OK;
+    axyb_pair *pairs = NULL;
+    size_t *src = NULL;
+    int *lines = NULL;
+    axyb_residual *res = NULL;
+    /* The checks first, here, where the sample index maps back to a file line. */
+    if (axyb_stream_check_tracker(ts.samples, ts.count, opt->tol, &err) != AXYB_OK) {
+        located(tname, err.index >= 0 ? ts.lines[err.index] : 0, err.message);
+        rc = S_INPUT;
+        goto done;
+    }
+    if (axyb_stream_check_joints(js.samples, js.count, model->joints, &err) != AXYB_OK) {
+        located(jname, err.index >= 0 ? js.lines[err.index] : 0, err.message);
+        rc = S_INPUT;
+        goto done;
+    }
+    axyb_stream_options so;
+    axyb_stream_options_default(&so);
+    so.solve = *opt;
+    so.max_offset_ms = max_offset_ms;
+    res = calloc(ts.count ? ts.count : 1, sizeof *res);
+    pairs = calloc(ts.count ? ts.count : 1, sizeof *pairs);
+    src = calloc(ts.count ? ts.count : 1, sizeof *src);
+    lines = calloc(ts.count ? ts.count : 1, sizeof *lines);
+    if (res == NULL || pairs == NULL || src == NULL || lines == NULL) {
+        fputs("axyb-solve: out of memory\n", stderr);
+        rc = S_FAIL;
+        goto done;
+    }
+    axyb_stream_result out;
+    axyb_status st = axyb_stream_solve(model, ts.samples, ts.count, js.samples, js.count, &so, &out,
+                                       res, ts.count, &err);
+    if (st != AXYB_OK) {
+        const int degenerate = st == AXYB_EDEGENERATE;
+        fputs("axyb-solve: ", stderr);
+        escape_fputs(tname, stderr);
+        fputs(" + ", stderr);
+        escape_fputs(jname, stderr);
+        fputs(degenerate ? ": degenerate data: " : ": ", stderr);
+        escape_fputs(err.message, stderr);
+        fputc('\n', stderr);
+        /* A condition of the pairs comes with the station solve's diagnostics. */
+        const int has_diag = degenerate && out.result.diag.degenerate != 0;
+        rc = print_json(
+            axyb_failure_json(st, err.message, out.pairs, has_diag ? &out.result.diag : NULL));
+        if (rc == S_OK)
+            rc = degenerate ? S_DEGENERATE : st == AXYB_EINPUT ? S_INPUT : S_FAIL;
+        goto done;
+    }
+    /* The same selection again, for the tracker line of each pair's residual. */
+    size_t m = 0;
+    if (axyb_stream_pairs(model, ts.samples, ts.count, js.samples, js.count, out.tracker_late_ms,
+                          &so, pairs, src, ts.count, &m, NULL, &err) != AXYB_OK ||
+        m != out.pairs) {
+        fputs("axyb-solve: internal error: the pair selection changed\n", stderr);
+        rc = S_FAIL;
+        goto done;
+    }
+    for (size_t i = 0; i < m; ++i)
+        lines[i] = ts.lines[src[i]];
+    fprintf(stderr,
+            "axyb-solve: tracker late by %.3f ms (std %.3f; coarse %.2f, correlation %.3f), %zu "
+            "pairs from %zu tracker and %zu joint samples\n",
+            out.tracker_late_ms, out.std_ms, out.coarse_ms, out.coarse_peak, out.pairs, ts.count,
+            js.count);
+    char *json = axyb_calibration_json_lines(&out.result, res, m, lines);
+    char *with = json ? axyb_time_offset_json_append(json, out.tracker_late_ms, out.std_ms) : NULL;
+    free(json);
+    rc = print_json(with);
+done:
+    free(res);
+    free(pairs);
+    free(src);
+    free(lines);
+    axyb_tracker_stream_free(&ts);
+    axyb_joint_stream_free(&js);
+    return rc;
+}
