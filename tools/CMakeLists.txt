@@ -3,7 +3,7 @@
 add_compile_definitions(_GNU_SOURCE)
 add_subdirectory(common)
 add_subdirectory(predict)
-foreach(dir solve study sim bridge sim-ndi sim-can watch command)
+foreach(dir solve study sim bridge sim-ndi sim-can watch command log2csv)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

@@ -15,3 +15,13 @@ add_dependencies(test_predict axyb-predict axyb-solve)
 # tools/common: the shared model loader and the calibrated-model writer on real files.
 axyb_add_test(NAME test_model_args SOURCES test_model_args.c LIBS axyb_tool_common m LABELS cli
               TIMEOUT 60)
+# axyb-solve --streams and axyb-log2csv (issue 13): the example streams, named errors, and a
+# session published over real LCM, recorded by lcm-logger, converted and solved.
+axyb_add_test(NAME test_cli_streams SOURCES test_streams.c
+              LIBS axyb axyb_lcmtypes PkgConfig::JANSSON m LABELS cli timesync TIMEOUT 120)
+target_include_directories(test_cli_streams PRIVATE ${PROJECT_SOURCE_DIR}/tests/timesync
+                                                    ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(test_cli_streams PRIVATE
+  AXYB_SOLVE_BIN="$<TARGET_FILE:axyb-solve>" AXYB_LOG2CSV_BIN="$<TARGET_FILE:axyb-log2csv>"
+  AXYB_EXAMPLES="${PROJECT_SOURCE_DIR}/tools/solve/examples")
+add_dependencies(test_cli_streams axyb-solve axyb-log2csv)
