@@ -9,3 +9,5 @@ endforeach()
 add_subdirectory(models)
 # Kinematic calibration (issue 14).
 add_subdirectory(kinematics)
+# Calibration from continuous motion (issue 13).
+add_subdirectory(timesync)
