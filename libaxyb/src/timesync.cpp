@@ -305,8 +305,9 @@ axyb_status coarse(const axyb_robot_model *model, const axyb_stream_pose *tr, si
         std::min(st.t.back(), sj.t.back()) - std::max(st.t.front(), sj.t.front());
     if (overlap < 4.0 * opt->max_offset_ms * kUsPerMs + 1e6)
         return set_error(err, AXYB_EDEGENERATE, -1,
-                         "streams too short: they overlap by %.0f ms, need at least %.0f (1 s "
-                         "plus four times max_offset_ms)",
+                         "streams too short: they overlap by %.0f ms of common time, need at "
+                         "least %.0f (1 s plus four times max_offset_ms; are both stamped on "
+                         "clocks that agree within max_offset_ms?)",
                          overlap / kUsPerMs, 4.0 * opt->max_offset_ms + 1000.0);
     // c(l) = Pearson correlation of s_T(t + l g) and s_J(t): the tracker's profile is the joints'
     // delayed by delta, so the peak is at l g = delta.
