@@ -23,5 +23,5 @@ target_include_directories(test_cli_streams PRIVATE ${PROJECT_SOURCE_DIR}/tests/
                                                     ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(test_cli_streams PRIVATE
   AXYB_SOLVE_BIN="$<TARGET_FILE:axyb-solve>" AXYB_LOG2CSV_BIN="$<TARGET_FILE:axyb-log2csv>"
-  AXYB_EXAMPLES="${PROJECT_SOURCE_DIR}/tools/solve/examples")
+  AXYB_EXAMPLES="${PROJECT_SOURCE_DIR}/tools/solve/examples" AXYB_DATA="${PROJECT_SOURCE_DIR}/tests/data")
 add_dependencies(test_cli_streams axyb-solve axyb-log2csv)

@@ -3,7 +3,9 @@
  *    libaxyb) give the offset and BASE/TOOL they were made with;
  *  - bad files are named FILE:LINE (a time that goes back, a NaN, an unknown column), usage;
  *  - a session published over real LCM (loopback multicast) and recorded by lcm-logger converts
- *    with axyb-log2csv, and axyb-solve --streams recovers the simulated offset from it. */
+ *    with axyb-log2csv, and axyb-solve --streams recovers the simulated offset from it;
+ *  - a committed axybd session (tests/data/moving.lcm: axyb-sim-cell, one clock for both streams)
+ *    converts too, and gives an offset of 0 and its recorded truth. */
 #include <errno.h>
 #include <fcntl.h>
 #include <math.h>
@@ -378,6 +380,41 @@ static void recorded_log(void **state)
     streamsim_free(&s);
 }
 
+static void committed_log(void **state)
+{
+    (void)state;
+    const char *tcsv = path_in("tracker.csv"), *jcsv = path_in("joints.csv");
+    char *conv[] = {AXYB_LOG2CSV_BIN, AXYB_DATA "/moving.lcm", (char *)tcsv, (char *)jcsv, NULL};
+    run r = run_argv(conv);
+    if (r.status != 0)
+        fail_msg("axyb-log2csv exit %d: %s", r.status, r.err);
+    run_free(&r);
+    char *solve[] = {AXYB_SOLVE_BIN, "--model",    "puma560", "--streams",
+                     (char *)tcsv,   (char *)jcsv, NULL};
+    r = run_argv(solve);
+    if (r.status != 0)
+        fail_msg("axyb-solve exit %d: %s", r.status, r.err);
+    json_error_t je;
+    json_t *out = json_loads(r.out, 0, &je);
+    json_t *truth = json_load_file(AXYB_DATA "/moving.truth.json", 0, &je);
+    assert_non_null(out);
+    assert_non_null(truth);
+    const double late = num(out, "time_offset", "tracker_late_ms");
+    const double sd = num(out, "time_offset", "std_ms");
+    printf("tests/data/moving.lcm: %.4f +- %.4f ms (one clock: 0)\n", late, sd);
+    assert_true(fabs(late) < 4 * sd + 0.05);
+    double a[3], b[3];
+    translation(out, "tool_in_flange", a);
+    translation(truth, "tool_in_flange", b);
+    assert_true(dist(a, b) < 0.1);
+    translation(out, "base_in_world", a);
+    translation(truth, "base_in_world", b);
+    assert_true(dist(a, b) < 0.1);
+    json_decref(out);
+    json_decref(truth);
+    run_free(&r);
+}
+
 static int setup(void **state)
 {
     (void)state;
@@ -403,6 +440,7 @@ int main(void)
         cmocka_unit_test(example_streams),
         cmocka_unit_test(bad_streams),
         cmocka_unit_test(recorded_log),
+        cmocka_unit_test(committed_log),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
