@@ -82,8 +82,8 @@ static int naive(const streamsim *s, const axyb_stream_options *so, errs *e)
     axyb_pair *p = calloc(m, sizeof *p);
     if (p == NULL)
         return -1;
-    axyb_stream_pairs(&s->model, s->tracker, s->nt, s->joints, s->nj, 0.0, so, p, NULL, m, &m,
-                      NULL, &err);
+    axyb_stream_pairs(&s->model, s->tracker, s->nt, s->joints, s->nj, 0.0, so, p, NULL, m, &m, NULL,
+                      &err);
     axyb_result res;
     int rc = axyb_solve(p, m, &so->solve, &res, NULL, &err) == AXYB_OK ? 0 : -1;
     if (rc == 0)
@@ -101,7 +101,7 @@ int main(int argc, char **argv)
     cfg.joints_hz = 250.0;
     cfg.late_ms = 23.0;
     cfg.jitter_ms = 1.0;
-    cfg.sigma_pos = 0.05;            /* mm, an optical tracker's */
+    cfg.sigma_pos = 0.05;               /* mm, an optical tracker's */
     cfg.sigma_rot = 0.005 * M_PI / 180; /* rad */
     cfg.dropouts = 6;
     int runs = 10;
@@ -135,9 +135,8 @@ int main(int argc, char **argv)
            "noise %.3f mm / %.4f deg, %d dropouts of 150 ms, pair spacing %.0f ms, %d runs\n",
            cfg.late_ms, cfg.jitter_ms, cfg.tracker_hz, cfg.joints_hz, cfg.seconds, cfg.sigma_pos,
            cfg.sigma_rot * 180 / M_PI, cfg.dropouts, so.pair_spacing_ms, runs);
-    printf("%4s %9s %9s %8s %8s %6s %8s %8s %8s %8s %8s %8s\n", "run", "coarse", "delta",
-           "|err|", "std", "pairs", "base_mm", "base_deg", "tool_mm", "tool_deg", "wall_ms",
-           "cpu_ms");
+    printf("%4s %9s %9s %8s %8s %6s %8s %8s %8s %8s %8s %8s\n", "run", "coarse", "delta", "|err|",
+           "std", "pairs", "base_mm", "base_deg", "tool_mm", "tool_deg", "wall_ms", "cpu_ms");
     double se = 0, se2 = 0, emax = 0, ssd = 0, wall = 0, cpu = 0;
     errs mx = {0, 0, 0, 0}, sm = {0, 0, 0, 0}, nmx = {0, 0, 0, 0}, smx = {0, 0, 0, 0},
          ssum = {0, 0, 0, 0};
