@@ -278,13 +278,122 @@ static void test_bad_config(void **state)
     assert_non_null(strstr(err, "dropout"));
 }
 
+/* Continuous motion: inside the stations' joint ranges, never still, velocities the derivative
+ * of the positions, accelerations bounded, rotating about changing axes; the station plan the
+ * same seed gives is untouched by it. */
+static void test_continuous_motion(void **state)
+{
+    (void)state;
+    simcell_config cfg;
+    simcell_config_default(&cfg);
+    simcell *st = make(&cfg);
+    cfg.motion = SIMCELL_MOTION_CONTINUOUS;
+    cfg.seconds = 60;
+    simcell *c = make(&cfg);
+    assert_true(fabs(simcell_duration(c) - 60.0) < 1e-12);
+    double qs[16], qc[16];
+    simcell_station_joints(st, 3, qs);
+    simcell_station_joints(c, 3, qc);
+    assert_memory_equal(qs, qc, 6 * sizeof(double));
+    static const double lo[6] = {-100, -160, -40, -120, -100, -160};
+    static const double hi[6] = {100, -20, 140, 120, 100, 160};
+    double max_acc = 0, max_speed = 0;
+    axyb_transform A0, A1;
+    assert_int_equal(simcell_pose_true(c, 0, &A0), 0);
+    double axis_min[3] = {1, 1, 1}, axis_max[3] = {-1, -1, -1};
+    for (double t = 0.01; t < 60; t += 0.05) {
+        double q[16], qm[16], qp[16];
+        int n;
+        simcell_joints_true(c, t, q, &n);
+        simcell_joints_true(c, t - 1e-3, qm, &n);
+        simcell_joints_true(c, t + 1e-3, qp, &n);
+        assert_int_equal(simcell_station_at(c, t), -1);
+        joint_sample js;
+        simcell_joints(c, t, 0, &js);
+        double speed = 0;
+        for (int j = 0; j < 6; j++) {
+            assert_true(q[j] >= lo[j] * DEG && q[j] <= hi[j] * DEG);
+            double v = (qp[j] - qm[j]) / 2e-3;
+            assert_true(fabs(v - js.velocity[j]) < 1e-5);
+            double a = fabs(qp[j] - 2 * q[j] + qm[j]) / 1e-6;
+            max_acc = a > max_acc ? a : max_acc;
+            speed += v * v;
+        }
+        speed = sqrt(speed);
+        max_speed = speed > max_speed ? speed : max_speed;
+        /* The axis of the rotation over 0.05 s, in the world: it must sweep every direction. */
+        assert_int_equal(simcell_pose_true(c, t, &A1), 0);
+        axyb_transform inv, dA;
+        axyb_transform_inverse(&A0, &inv);
+        axyb_transform_compose(&A1, &inv, &dA);
+        double w[3];
+        axyb_rotation_log(dA.R, w);
+        double wn = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+        for (int i = 0; i < 3 && wn > 1e-6; i++) {
+            axis_min[i] = fmin(axis_min[i], w[i] / wn);
+            axis_max[i] = fmax(axis_max[i], w[i] / wn);
+        }
+        A0 = A1;
+    }
+    assert_true(max_acc < 3.0);   /* rad/s^2 */
+    assert_true(max_speed > 0.3); /* rad/s: moving, the offset is observable */
+    assert_true(max_speed < 3.0);
+    for (int i = 0; i < 3; i++)
+        assert_true(axis_min[i] < -0.7 && axis_max[i] > 0.7);
+    simcell_destroy(c);
+    simcell_destroy(st);
+}
+
+/* The tracker's offset and jitter: the sample stamped u shows the noise-free cell at u - D
+ * (speed 2: simulated time runs twice as fast, so 2 D of it), stamped u + U[-J, J]; without
+ * them simcell_tracker_offset is simcell_tracker, sample for sample. */
+static void test_tracker_offset(void **state)
+{
+    (void)state;
+    simcell_config cfg;
+    simcell_config_default(&cfg);
+    cfg.motion = SIMCELL_MOTION_CONTINUOUS;
+    cfg.noise_pos = cfg.noise_rot_deg = 0;
+    cfg.dropout_prob = 0;
+    simcell *a = make(&cfg), *b = make(&cfg);
+    for (int i = 0; i < 50; i++) {
+        tracker_sample x, y;
+        simcell_tracker(a, 0.1 * i, 1000 + i, &x);
+        simcell_tracker_offset(b, 0.1 * i, 1000 + i, 2.0, &y);
+        assert_memory_equal(&x, &y, sizeof x);
+    }
+    simcell_destroy(b);
+    cfg.time_offset_ms = 23;
+    cfg.jitter_ms = 1;
+    b = make(&cfg);
+    double jmin = 1e9, jmax = -1e9;
+    for (int i = 0; i < 2000; i++) {
+        double t = 1.0 + 0.005 * i;
+        int64_t u = 5000000 + 5000 * (int64_t)i;
+        tracker_sample y;
+        assert_int_equal(simcell_tracker_offset(b, t, u, 2.0, &y), 1);
+        axyb_transform A;
+        assert_int_equal(simcell_pose_true(b, t - 2.0 * 0.023, &A), 0);
+        for (int k = 0; k < 3; k++)
+            assert_true(fabs(y.position[k] - A.t[k]) < 1e-9);
+        double d = (double)(y.utime - u) / 1e3;
+        jmin = fmin(jmin, d);
+        jmax = fmax(jmax, d);
+    }
+    assert_true(jmin >= -1.0 && jmax <= 1.0);
+    assert_true(jmin < -0.9 && jmax > 0.9);
+    simcell_destroy(b);
+    simcell_destroy(a);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_default_truth),    cmocka_unit_test(test_plan),
         cmocka_unit_test(test_motion),           cmocka_unit_test(test_tracker_noise),
         cmocka_unit_test(test_creep_and_hidden), cmocka_unit_test(test_truth_file),
-        cmocka_unit_test(test_bad_config),
+        cmocka_unit_test(test_bad_config),       cmocka_unit_test(test_continuous_motion),
+        cmocka_unit_test(test_tracker_offset),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -61,14 +61,15 @@ static void usage(FILE *f)
             "  --joints-hz HZ      joint state rate (default 250)\n"
             "  --tracker-hz HZ     tracker pose rate (default 200)\n");
     simcell_options_help(f, SIMCELL_OPT_TRACKER_NOISE | SIMCELL_OPT_JOINT_NOISE |
-                                SIMCELL_OPT_DROPOUT | SIMCELL_OPT_EVENTS);
+                                SIMCELL_OPT_DROPOUT | SIMCELL_OPT_EVENTS | SIMCELL_OPT_CONTINUOUS);
     fprintf(f,
             "  --lcm-url URL       LCM URL (default: LCM_DEFAULT_URL, else LCM's default)\n"
             "  --joints-channel C  (default AXYB_JOINTS)\n"
             "  --tracker-channel C (default AXYB_TRACKER)\n"
             "  --key-file F        sign every message with the key in F (axybd's [lcm] key_file;\n"
             "                      axyb-command --new-key F writes one)\n"
-            "  --once              exit after one pass through the plan (default: repeat it)\n"
+            "  --once              exit after one pass through the plan (default: repeat it;\n"
+            "                      --motion continuous always exits after --seconds)\n"
             "  --quiet             no progress lines on stderr\n"
             "  --help              this text\n"
             "  --version           the version\n"
@@ -112,6 +113,10 @@ static int options_parse(int argc, char **argv, options *o)
                                           {"moving-station", required_argument, 0, OPT_CELL},
                                           {"creep", required_argument, 0, OPT_CELL},
                                           {"hidden-station", required_argument, 0, OPT_CELL},
+                                          {"motion", required_argument, 0, OPT_CELL},
+                                          {"seconds", required_argument, 0, OPT_CELL},
+                                          {"time-offset-ms", required_argument, 0, OPT_CELL},
+                                          {"jitter-ms", required_argument, 0, OPT_CELL},
                                           {"lcm-url", required_argument, 0, 'u'},
                                           {"joints-channel", required_argument, 0, 'j'},
                                           {"tracker-channel", required_argument, 0, 'a'},
@@ -176,6 +181,15 @@ static int options_parse(int argc, char **argv, options *o)
             fprintf(stderr, "Try 'axyb-sim-cell --help'.\n");
             return -1;
         }
+    }
+    /* Jitter beyond half a tracker period would reorder the stamps: a different publisher to
+     * axybd (a utime that does not increase), not a jittery clock. */
+    if (o->cell.jitter_ms >= 500.0 / o->tracker_hz) {
+        fprintf(stderr,
+                "axyb-sim-cell: --jitter-ms: %g ms is not below half the tracker period (%g ms "
+                "at --tracker-hz %g)\nTry 'axyb-sim-cell --help'.\n",
+                o->cell.jitter_ms, 500.0 / o->tracker_hz, o->tracker_hz);
+        return -1;
     }
     if (optind < argc) {
         fprintf(stderr, "axyb-sim-cell: unexpected argument '%s'\nTry 'axyb-sim-cell --help'.\n",
@@ -250,6 +264,11 @@ static int run(const options *o, simcell *cell, lcm_t *lcm, int sigfd)
         int64_t now = clock_ns(CLOCK_MONOTONIC);
         double t = o->speed * (double)(now - start) * 1e-9;
         if (t > duration) {
+            if (o->cell.motion == SIMCELL_MOTION_CONTINUOUS) {
+                if (!o->quiet)
+                    fprintf(stderr, "axyb-sim-cell: continuous motion done (%.1f s)\n", duration);
+                return 0;
+            }
             if (o->once) {
                 if (!o->quiet)
                     fprintf(stderr, "axyb-sim-cell: plan done (%d stations, %.1f s simulated)\n",
@@ -262,7 +281,11 @@ static int run(const options *o, simcell *cell, lcm_t *lcm, int sigfd)
             pass++;
         }
         int64_t utime = clock_ns(CLOCK_REALTIME) / 1000;
-        if (!o->quiet) {
+        if (!o->quiet && o->cell.motion == SIMCELL_MOTION_CONTINUOUS) {
+            if ((int)(t / 10.0) != last_station)
+                fprintf(stderr, "axyb-sim-cell: continuous motion, %.0f of %.0f s\n", t, duration);
+            last_station = (int)(t / 10.0);
+        } else if (!o->quiet) {
             int k = simcell_station_at(cell, t);
             if (k != last_station && k >= 0)
                 fprintf(stderr, "axyb-sim-cell: pass %d station %d/%d%s%s\n", pass + 1, k + 1,
@@ -279,7 +302,7 @@ static int run(const options *o, simcell *cell, lcm_t *lcm, int sigfd)
             while (next_j <= now);
         }
         if (now >= next_t) {
-            simcell_tracker(cell, t, utime, &ts);
+            simcell_tracker_offset(cell, t, utime, o->speed, &ts);
             publish_tracker(lcm, o->tracker_channel, &ts, o->key_file ? &o->key : NULL);
             do
                 next_t += tp;
@@ -332,7 +355,13 @@ int main(int argc, char **argv)
         simcell_destroy(cell);
         return 1;
     }
-    if (!o.quiet)
+    if (!o.quiet && o.cell.motion == SIMCELL_MOTION_CONTINUOUS)
+        fprintf(stderr,
+                "axyb-sim-cell: seed %" PRIu64 ", continuous motion %g s, speed %g, joints %g Hz "
+                "on %s, tracker %g Hz on %s, tracker stamps late %g ms, jitter U[-%g, %g] ms\n",
+                o.cell.seed, o.cell.seconds, o.speed, o.joints_hz, o.joints_channel, o.tracker_hz,
+                o.tracker_channel, o.cell.time_offset_ms, o.cell.jitter_ms, o.cell.jitter_ms);
+    else if (!o.quiet)
         fprintf(stderr,
                 "axyb-sim-cell: seed %" PRIu64 ", %d stations, dwell %g s, move %g s, speed %g, "
                 "joints %g Hz on %s, tracker %g Hz on %s, plan %.1f s\n",

@@ -3,7 +3,15 @@
  * Time t is seconds since the start of the plan. Station k dwells over
  * [k (dwell + move), k (dwell + move) + dwell] and the robot then moves to station k+1 with a
  * quintic blend s(u) = 10u^3 - 15u^4 + 6u^5 (zero velocity and acceleration at both ends), so the
- * joints are truly still during a dwell, as on a real robot that has reached its target. */
+ * joints are truly still during a dwell, as on a real robot that has reached its target.
+ *
+ * Continuous motion (cfg.motion = SIMCELL_MOTION_CONTINUOUS, issue 13) never stops: each joint is
+ * the middle of its plan range plus a sum of CONT_WAVES sinusoids, q_j(t) = c_j + sum_k a_jk
+ * sin(w_jk t + phi_jk), with periods in [CONT_PERIOD_LO, CONT_PERIOD_HI] s and amplitudes that
+ * sum to CONT_REACH of the half range, so q stays inside the plan's ranges (the same envelope the
+ * stations are drawn from), velocity and acceleration are smooth and bounded (|q''| <= sum a w^2,
+ * about 1 rad/s^2 on the widest joint), and with six joints on incommensurate frequencies the
+ * flange turns about ever-changing axes, which a solve of AX = YB needs (Thm 3.3). */
 #include "simcell.h"
 
 #include "axyb/formats.h"
@@ -78,13 +86,24 @@ static const double plan_hi[6] = {100.0, -20.0, 140.0, 120.0, 100.0, 160.0};
 #define PLAN_MAX_STEP_DEG 150.0
 #define PLAN_TRIES        2000
 
+#define CONT_WAVES     3
+#define CONT_PERIOD_LO 6.0  /* s */
+#define CONT_PERIOD_HI 20.0 /* s */
+#define CONT_REACH     0.6  /* of the half range: the amplitudes' sum */
+
 struct simcell {
     simcell_config cfg;
     int n;           /* joints */
     double *station; /* stations x n, rad */
     rng noise;       /* this simulator's own noise stream */
     int64_t frame;   /* tracker frame counter */
+    /* Continuous motion: per joint and wave, amplitude (rad), angular frequency (rad/s), phase. */
+    double (*wave)[CONT_WAVES][3];
+    rng jitter; /* the tracker stamps' jitter, apart from the noise stream */
 };
+
+static int plan_waves(simcell *c, char *err, size_t err_len);
+static void waves_at(const simcell *c, double t, double *q, double *qd);
 
 /* Eq. (41a) and (41b) as printed: five digits, so not quite orthonormal. */
 static const double base41[16] = {-0.99908, -0.03266, 0.02786,  164.226, 0.02737,  0.01553,
@@ -127,6 +146,10 @@ void simcell_config_default(simcell_config *cfg)
     cfg->moving_station = -1;
     cfg->creep_deg_s = 1.0;
     cfg->hidden_station = -1;
+    cfg->motion = SIMCELL_MOTION_STATIONS;
+    cfg->seconds = 60.0;
+    cfg->time_offset_ms = 0.0;
+    cfg->jitter_ms = 0.0;
 }
 
 int simcell_load_truth(const char *path, simcell_config *cfg, char *err, size_t err_len)
@@ -283,6 +306,19 @@ int simcell_create(const simcell_config *cfg, simcell **out, char *err, size_t e
         snprintf(err, err_len, "creep rate must be finite");
         return -1;
     }
+    if (cfg->motion != SIMCELL_MOTION_STATIONS && cfg->motion != SIMCELL_MOTION_CONTINUOUS) {
+        snprintf(err, err_len, "motion: %d is neither stations (0) nor continuous (1)",
+                 cfg->motion);
+        return -1;
+    }
+    if (!(cfg->seconds > 0 && cfg->seconds <= 1e6) || !isfinite(cfg->time_offset_ms) ||
+        !(cfg->jitter_ms >= 0 && cfg->jitter_ms < 1e6)) {
+        snprintf(err, err_len,
+                 "seconds (%g) must be in (0, 1e6], time offset (%g ms) finite, jitter (%g ms) "
+                 ">= 0",
+                 cfg->seconds, cfg->time_offset_ms, cfg->jitter_ms);
+        return -1;
+    }
     simcell *c = calloc(1, sizeof *c);
     if (!c) {
         snprintf(err, err_len, "out of memory");
@@ -302,6 +338,11 @@ int simcell_create(const simcell_config *cfg, simcell **out, char *err, size_t e
     }
     /* A stream of its own, distinct from the plan's, so noise never changes the plan. */
     rng_seed(&c->noise, cfg->seed ^ 0x6E6F697365ull);
+    rng_seed(&c->jitter, cfg->seed ^ 0x6A6974746572ull);
+    if (cfg->motion == SIMCELL_MOTION_CONTINUOUS && plan_waves(c, err, err_len) != 0) {
+        simcell_destroy(c);
+        return -1;
+    }
     *out = c;
     return 0;
 }
@@ -311,17 +352,22 @@ void simcell_destroy(simcell *c)
     if (!c)
         return;
     free(c->station);
+    free(c->wave);
     free(c);
 }
 
 double simcell_duration(const simcell *c)
 {
+    if (c->cfg.motion == SIMCELL_MOTION_CONTINUOUS)
+        return c->cfg.seconds;
     return c->cfg.stations * c->cfg.dwell_s + (c->cfg.stations - 1) * c->cfg.move_s;
 }
 
 int simcell_station_at(const simcell *c, double t)
 {
     double period = c->cfg.dwell_s + c->cfg.move_s;
+    if (c->cfg.motion == SIMCELL_MOTION_CONTINUOUS)
+        return -1; /* never still */
     if (t < 0)
         return 0;
     int k = (int)floor(t / period);
@@ -335,12 +381,57 @@ void simcell_station_joints(const simcell *c, int k, double *q)
     memcpy(q, c->station + (size_t)k * c->n, (size_t)c->n * sizeof(double));
 }
 
+/* Draws the continuous motion's waves from a stream of their own (the station plan stays what
+ * the seed gives without it). */
+static int plan_waves(simcell *c, char *err, size_t err_len)
+{
+    c->wave = calloc((size_t)c->n, sizeof *c->wave);
+    if (!c->wave) {
+        snprintf(err, err_len, "out of memory");
+        return -1;
+    }
+    rng r;
+    rng_seed(&r, c->cfg.seed ^ 0x7761766573ull);
+    for (int j = 0; j < c->n; j++) {
+        int k = j < 6 ? j : 5;
+        double half = 0.5 * (plan_hi[k] - plan_lo[k]) * DEG;
+        double w[CONT_WAVES], sum = 0;
+        for (int i = 0; i < CONT_WAVES; i++)
+            sum += w[i] = 0.5 + rng_unit(&r);
+        for (int i = 0; i < CONT_WAVES; i++) {
+            double period = CONT_PERIOD_LO + (CONT_PERIOD_HI - CONT_PERIOD_LO) * rng_unit(&r);
+            c->wave[j][i][0] = CONT_REACH * half * w[i] / sum;
+            c->wave[j][i][1] = 2.0 * M_PI / period;
+            c->wave[j][i][2] = 2.0 * M_PI * rng_unit(&r);
+        }
+    }
+    return 0;
+}
+
+static void waves_at(const simcell *c, double t, double *q, double *qd)
+{
+    for (int j = 0; j < c->n; j++) {
+        int k = j < 6 ? j : 5;
+        q[j] = 0.5 * (plan_lo[k] + plan_hi[k]) * DEG;
+        qd[j] = 0.0;
+        for (int i = 0; i < CONT_WAVES; i++) {
+            const double *w = c->wave[j][i];
+            q[j] += w[0] * sin(w[1] * t + w[2]);
+            qd[j] += w[0] * w[1] * cos(w[1] * t + w[2]);
+        }
+    }
+}
+
 /* Joint angles and velocities at t. */
 static void joints_at(const simcell *c, double t, double *q, double *qd)
 {
     const simcell_config *cfg = &c->cfg;
     int n = c->n;
     double period = cfg->dwell_s + cfg->move_s;
+    if (c->wave) {
+        waves_at(c, t, q, qd);
+        return;
+    }
     if (t < 0)
         t = 0;
     int k = (int)floor(t / period);
@@ -454,4 +545,14 @@ int simcell_tracker(simcell *c, double t, int64_t utime, tracker_sample *out)
         out->position[i] = A.t[i] + dpos[i];
     out->visible = 1;
     return 1;
+}
+
+int simcell_tracker_offset(simcell *c, double t, int64_t utime, double speed, tracker_sample *out)
+{
+    double jit = 0.0;
+    if (c->cfg.jitter_ms > 0)
+        jit = rng_sym(&c->jitter, c->cfg.jitter_ms);
+    /* Late stamps: the sample stamped utime shows the cell as it was time_offset earlier. */
+    double at = t - speed * c->cfg.time_offset_ms * 1e-3;
+    return simcell_tracker(c, at, utime + (int64_t)llround(jit * 1e3), out);
 }

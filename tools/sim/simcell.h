@@ -31,7 +31,15 @@ typedef struct simcell_config {
     /* Extensions (after the original fields; simcell_config_default sets them). */
     double creep_deg_s; /* creep rate of every joint at moving_station, default 1.0 */
     int hidden_station; /* index of a station during which the target is hidden (-1) */
+    /* Continuous motion and the tracker's time offset (issue 13). */
+    int motion;            /* SIMCELL_MOTION_STATIONS (default) or SIMCELL_MOTION_CONTINUOUS */
+    double seconds;        /* continuous: length of the motion, default 60 */
+    double time_offset_ms; /* the tracker's stamps are late by this (negative: early), default 0 */
+    double jitter_ms;      /* ...plus U[-j, j] per tracker sample, default 0 */
 } simcell_config;
+
+#define SIMCELL_MOTION_STATIONS   0
+#define SIMCELL_MOTION_CONTINUOUS 1
 
 typedef struct simcell simcell;
 
@@ -42,7 +50,7 @@ int simcell_load_truth(const char *path, simcell_config *cfg, char *err, size_t 
 int simcell_create(const simcell_config *cfg, simcell **out, char *err, size_t err_len);
 void simcell_destroy(simcell *c);
 
-/* Seconds from start to the end of the last station's dwell. */
+/* Seconds from start to the end of the last station's dwell (continuous: cfg.seconds). */
 double simcell_duration(const simcell *c);
 /* Noise-free joint angles at time t (s since start), and with the configured joint noise. */
 void simcell_joints_true(const simcell *c, double t, double *q, int *n);
@@ -57,10 +65,17 @@ int simcell_station_at(const simcell *c, double t);
 void simcell_station_joints(const simcell *c, int k, double *q);
 /* Noise-free A(t) = BASE * FK(q(t)) * TOOL. Returns 0, or -1 if the model cannot be evaluated. */
 int simcell_pose_true(const simcell *c, double t, axyb_transform *A);
+/* The tracker sample a host publishes at simulated time t and host time utime when the tracker's
+ * clock is off: the pose of the instant t - speed * time_offset (speed: simulated seconds per
+ * real second), stamped utime + U[-jitter, jitter] (its own random stream, drawn only when
+ * jitter_ms > 0, so the noise of every other sample is the same as without it). With both zero
+ * it is simcell_tracker(c, t, utime, out). */
+int simcell_tracker_offset(simcell *c, double t, int64_t utime, double speed, tracker_sample *out);
 
 /* Command-line options of the cell, shared by every simulator (simcell_options.c). A program
  * lists the ones it takes in its getopt table under their names: truth, seed, stations, dwell,
- * move, noise-rot, noise-pos, joint-noise, dropout, moving-station, creep, hidden-station.
+ * move, noise-rot, noise-pos, joint-noise, dropout, moving-station, creep, hidden-station,
+ * motion, seconds, time-offset-ms, jitter-ms.
  * simcell_option applies option `name` (without "--") with argument `arg` to cfg (truth: stores
  * arg in *truth, to be read with simcell_load_truth after parsing). Returns 1 if applied, 0 if
  * name is not a cell option (nothing changed), -1 if arg is bad: err then reads
@@ -83,6 +98,7 @@ int simcell_parse_long(const char *opt, const char *s, long lo, long hi, long *o
 #define SIMCELL_OPT_JOINT_NOISE   0x08u /* --joint-noise */
 #define SIMCELL_OPT_DROPOUT       0x10u /* --dropout */
 #define SIMCELL_OPT_EVENTS        0x20u /* --moving-station --creep --hidden-station */
+#define SIMCELL_OPT_CONTINUOUS    0x40u /* --motion --seconds --time-offset-ms --jitter-ms */
 void simcell_options_help(FILE *f, unsigned which);
 
 #endif

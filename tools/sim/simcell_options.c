@@ -90,6 +90,22 @@ int simcell_option(const char *name, const char *arg, simcell_config *cfg, const
         rc = simcell_parse_double(name, arg, -1e3, 1e3, &cfg->creep_deg_s, err, err_len);
     else if (strcmp(name, "hidden-station") == 0)
         rc = parse_int(name, arg, -1, 9999, &cfg->hidden_station, err, err_len);
+    else if (strcmp(name, "motion") == 0) {
+        rc = 0;
+        if (strcmp(arg, "stations") == 0)
+            cfg->motion = SIMCELL_MOTION_STATIONS;
+        else if (strcmp(arg, "continuous") == 0)
+            cfg->motion = SIMCELL_MOTION_CONTINUOUS;
+        else {
+            snprintf(err, err_len, "--motion: '%s' is neither 'stations' nor 'continuous'", arg);
+            rc = -1;
+        }
+    } else if (strcmp(name, "seconds") == 0)
+        rc = simcell_parse_double(name, arg, 1e-3, 1e6, &cfg->seconds, err, err_len);
+    else if (strcmp(name, "time-offset-ms") == 0)
+        rc = simcell_parse_double(name, arg, -1e4, 1e4, &cfg->time_offset_ms, err, err_len);
+    else if (strcmp(name, "jitter-ms") == 0)
+        rc = simcell_parse_double(name, arg, 0, 1e3, &cfg->jitter_ms, err, err_len);
     else {
         snprintf(err, err_len, "--%s: not an option of the simulated cell", name);
         return 0;
@@ -130,4 +146,15 @@ void simcell_options_help(FILE *f, unsigned which)
                 "  --creep DEG_S       creep rate of every joint at that station (default %g)\n"
                 "  --hidden-station K  the target is hidden during station K (default none)\n",
                 d.creep_deg_s);
+    if (which & SIMCELL_OPT_CONTINUOUS)
+        fprintf(f,
+                "  --motion M          stations (default: the plan above) or continuous: every\n"
+                "                      joint a sum of %d slow sinusoids (periods 6-20 s) inside\n"
+                "                      the stations' ranges, never still; --stations, --dwell,\n"
+                "                      --move and the events do not apply\n"
+                "  --seconds S         continuous: seconds of motion (default %g), then exit\n"
+                "  --time-offset-ms D  the tracker's stamps are D ms late (negative: early): the\n"
+                "                      pose stamped u is the cell at u - D (default %g)\n"
+                "  --jitter-ms J       plus U[-J,J] ms on each tracker stamp (default %g)\n",
+                3, d.seconds, d.time_offset_ms, d.jitter_ms);
 }
