@@ -1,7 +1,7 @@
 # Benchmarks print figures; they are built with the tree but never run as tests.
 # POSIX/GNU interfaces (openpty, timerfd, signalfd, SocketCAN, M_PI) for this folder's targets.
 add_compile_definitions(_GNU_SOURCE)
-foreach(dir solve refine daemon drivers-ndi drivers-canopen)
+foreach(dir solve refine daemon continuous drivers-ndi drivers-canopen)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

@@ -2,6 +2,7 @@
 # (tests/daemon) link exactly the code the daemon runs.
 # POSIX/GNU interfaces (openpty, timerfd, signalfd, SocketCAN, M_PI) for this folder's targets.
 add_compile_definitions(_GNU_SOURCE)
+find_package(Threads REQUIRED) # continuous.c's worker
 add_library(axybd_core STATIC
   config.c
   station.c
@@ -14,10 +15,11 @@ add_library(axybd_core STATIC
   commands.c
   lcmlink.c
   reload.c
+  continuous.c
   daemon.c)
 target_include_directories(axybd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(axybd_core PUBLIC axyb axyb_formats axyb_lcmtypes axyb_auth axyb_drivers
-                      PkgConfig::LCM PkgConfig::INIH PkgConfig::JANSSON m)
+                      PkgConfig::LCM PkgConfig::INIH PkgConfig::JANSSON Threads::Threads m)
 
 add_executable(axybd main.c)
 target_link_libraries(axybd PRIVATE axybd_core)

@@ -10,6 +10,7 @@
 
 #include "axyb_auth.h"
 #include "config.h"
+#include "continuous.h"
 #include "inputs.h"
 #include "loop.h"
 #include "notify.h"
@@ -51,6 +52,7 @@ typedef struct axybd {
     policy *pol;
     notify *nt;
     loop *lp;
+    continuous *cont; /* [station] mode continuous or both, else NULL */
 
     int running;
     int exit_code;
@@ -107,6 +109,10 @@ void daemon_solve(axybd *d, int force_publish);
 void daemon_drain_station(axybd *d);
 void daemon_on_tracker(void *user, const tracker_sample *s); /* inputs_callbacks */
 void daemon_on_joints(void *user, const joint_sample *s);
+/* [station] mode continuous/both: (re)creates or drops d->cont for d->cfg. 0 or -1 (logged). */
+int daemon_continuous_setup(axybd *d);
+/* From the loop: starts a continuous solve when due, publishes one that has finished. */
+void daemon_continuous(axybd *d, int64_t now);
 
 /* ---- publish.c */
 /* The policy's last run as axyb_calibration_t on [lcm] calibration_channel. */

@@ -72,8 +72,8 @@ static int cmp_error(const void *a, const void *b)
     return (x->line > y->line) - (x->line < y->line);
 }
 
-static const char *const sections[] = {"lcm",     "tracker", "joints",   "robot",
-                                       "station", "solve",   "commands", "state"};
+static const char *const sections[] = {"lcm",   "tracker",  "joints", "robot",     "station",
+                                       "solve", "commands", "state",  "continuous"};
 
 static int section_is_known(const char *name)
 {
@@ -323,6 +323,27 @@ static void handle_key(parser *p, const char *s, const char *k, const char *v)
             parse_double(p, k, v, 0.0, 3600.0, &c->max_future);
         else if (strcmp(k, "auto_detect") == 0)
             parse_bool(p, k, v, &c->auto_detect);
+        else if (strcmp(k, "mode") == 0) {
+            if (strcmp(v, "stations") == 0)
+                c->station_mode = CONFIG_MODE_STATIONS;
+            else if (strcmp(v, "continuous") == 0)
+                c->station_mode = CONFIG_MODE_CONTINUOUS;
+            else if (strcmp(v, "both") == 0)
+                c->station_mode = CONFIG_MODE_BOTH;
+            else
+                error_add(p->errs, p->line, "mode: '%s' is not one of stations, continuous, both",
+                          v);
+        } else
+            goto unknown;
+    } else if (strcmp(s, "continuous") == 0) {
+        if (strcmp(k, "window_s") == 0)
+            parse_double(p, k, v, 5.0, 600.0, &c->cont_window_s);
+        else if (strcmp(k, "solve_interval_s") == 0)
+            parse_double(p, k, v, 1.0, 3600.0, &c->cont_solve_interval_s);
+        else if (strcmp(k, "max_rate_hz") == 0)
+            parse_double(p, k, v, 10.0, 10000.0, &c->cont_max_rate_hz);
+        else if (strcmp(k, "max_offset_ms") == 0)
+            parse_double(p, k, v, 1.0, 1000.0, &c->cont_max_offset_ms);
         else
             goto unknown;
     } else if (strcmp(s, "solve") == 0) {
@@ -488,6 +509,11 @@ void config_default(config *cfg)
     cfg->max_latency = 0.5;
     cfg->max_future = 1.0;
     cfg->auto_detect = 1;
+    cfg->station_mode = CONFIG_MODE_STATIONS;
+    cfg->cont_window_s = 60.0;
+    cfg->cont_solve_interval_s = 10.0;
+    cfg->cont_max_rate_hz = 1000.0;
+    cfg->cont_max_offset_ms = 100.0;
     strcpy(cfg->method, "auto");
     cfg->min_pairs = 3;
     cfg->max_pairs = 200;

@@ -18,6 +18,10 @@
 #define CONFIG_MAX_DRIVER_OPTIONS 32
 #define CONFIG_STR                256
 
+#define CONFIG_MODE_STATIONS   0
+#define CONFIG_MODE_CONTINUOUS 1
+#define CONFIG_MODE_BOTH       2
+
 typedef struct config_error {
     int line; /* 1-based; 0 = the file as a whole */
     char message[200];
@@ -80,6 +84,7 @@ typedef struct config {
     double max_latency;     /* s to wait for the later stream before judging a window */
     double max_future;      /* s a sample timestamp may lead the host clock */
     int auto_detect;        /* 1: stations detected automatically; 0: capture by command only */
+    int station_mode;       /* CONFIG_MODE_*: stations, continuous motion (issue 13), or both */
 
     /* [solve] */
     char method[16]; /* axyb_method_name: auto, ml, zhuang, shah, li */
@@ -88,6 +93,12 @@ typedef struct config {
     double sigma_rot_deg; /* 0 = estimate from the data */
     double sigma_pos;
     int robust;
+
+    /* [continuous] (station_mode continuous or both; continuous.h) */
+    double cont_window_s;         /* seconds of both streams kept */
+    double cont_solve_interval_s; /* seconds between two solves */
+    double cont_max_rate_hz;      /* samples per second per stream the window is sized for */
+    double cont_max_offset_ms;    /* |offset| the cross-correlation searches */
 
     /* [commands] */
     int commands_enabled;

@@ -80,7 +80,9 @@ void daemon_save_pairs(axybd *d)
 
 void daemon_save_calibration(axybd *d)
 {
-    char *json = policy_json(d->pol);
+    /* One calibration.json: the continuous solve's once there is one (see daemon_continuous). */
+    char *json =
+        d->cont && continuous_good(d->cont) ? continuous_json(d->cont) : policy_json(d->pol);
     if (json == NULL)
         return;
     char msg[512];
@@ -150,6 +152,10 @@ void daemon_on_tracker(void *user, const tracker_sample *s)
     axybd *d = user;
     d->tracker_count++;
     d->tracker_last_mono = loop_mono_us();
+    if (d->cont)
+        continuous_add_tracker(d->cont, s);
+    if (d->cfg.station_mode == CONFIG_MODE_CONTINUOUS)
+        return;
     station_add_tracker(d->st, s, loop_real_us());
     if (station_has_event(d->st))
         daemon_drain_station(d);
@@ -160,9 +166,61 @@ void daemon_on_joints(void *user, const joint_sample *s)
     axybd *d = user;
     d->joints_count++;
     d->joints_last_mono = loop_mono_us();
+    if (d->cont)
+        continuous_add_joints(d->cont, s);
+    if (d->cfg.station_mode == CONFIG_MODE_CONTINUOUS)
+        return;
     station_add_joints(d->st, s, loop_real_us());
     if (station_has_event(d->st))
         daemon_drain_station(d);
+}
+
+/* ---- continuous motion ---------------------------------------------------------------- */
+
+int daemon_continuous_setup(axybd *d)
+{
+    char err[256];
+    if (d->cfg.station_mode == CONFIG_MODE_STATIONS) {
+        continuous_destroy(d->cont);
+        d->cont = NULL;
+        return 0;
+    }
+    if (d->cont)
+        return continuous_configure(d->cont, &d->cfg, err, sizeof err) == 0
+                   ? 0
+                   : (daemon_set_error(d, "%s", err), -1);
+    d->cont = continuous_create(&d->cfg, err, sizeof err);
+    if (d->cont == NULL) {
+        daemon_set_error(d, "%s", err);
+        return -1;
+    }
+    return 0;
+}
+
+/* The solve runs on continuous.c's worker; the loop only copies the window (copy_ms, logged
+ * with every result) and publishes. The published calibration is the continuous solve's once
+ * it has one, in mode both too (publish.c): it rests on thousands of pairs against a station's
+ * one each, and one channel must not alternate between two answers. */
+void daemon_continuous(axybd *d, int64_t now)
+{
+    continuous_tick(d->cont, now);
+    continuous_result r;
+    if (!continuous_take(d->cont, &r))
+        return;
+    if (r.status != AXYB_OK) {
+        daemon_log("continuous: no solve from %zu tracker / %zu joint samples (%.1f s): %s "
+                   "(%.0f ms)",
+                   r.tracker_samples, r.joint_samples, r.window_s, r.message, r.solve_ms);
+        return;
+    }
+    daemon_log("continuous: tracker late %.3f ms (std %.3f, coarse %.2f), %zu pairs from %zu "
+               "tracker / %zu joint samples (%.1f s), rms %.3g / %.4f deg; solve %.0f ms (cpu "
+               "%.0f ms) on the worker, window copy %.2f ms on the loop",
+               r.r.tracker_late_ms, r.r.std_ms, r.r.coarse_ms, r.r.pairs, r.tracker_samples,
+               r.joint_samples, r.window_s, r.r.result.rms_position,
+               r.r.result.rms_rotation * 180 / M_PI, r.solve_ms, r.cpu_ms, r.copy_ms);
+    publish_calibration(d);
+    daemon_save_calibration(d);
 }
 
 /* ---- the loop ------------------------------------------------------------------------- */
@@ -252,6 +310,8 @@ static void run_loop(axybd *d)
         if (d->running && !d->lcm_watched && d->lcm_fd >= 0 && loop_mono_us() >= d->lcm_resume)
             lcmlink_drain(d); /* the batching pause is over */
         now = loop_mono_us();
+        if (d->cont)
+            daemon_continuous(d, now);
         if (now >= d->status_next) {
             check_silence(d, now);
             publish_status(d, now);
@@ -322,7 +382,7 @@ int daemon_run(const char *config_path)
         rc = 2;
         goto out;
     }
-    if (reload_restore(d) != 0)
+    if (reload_restore(d) != 0 || daemon_continuous_setup(d) != 0)
         goto out;
     if (lcmlink_open(d) != 0)
         goto out;
@@ -347,6 +407,7 @@ int daemon_run(const char *config_path)
     notify_send(d->nt, "STOPPING=1");
     daemon_save_pairs(d); /* already saved at each pair; a last save costs nothing */
 out:
+    continuous_destroy(d->cont);
     lcmlink_close(d);
     store_destroy(d->store);
     station_destroy(d->st);

@@ -41,6 +41,32 @@ static int reserve(axybd *d, size_t n)
     return 0;
 }
 
+/* [station] mode continuous/both, once the continuous solve has a result: the message carries
+ * it, and the time offset (daemon_continuous says why it wins over the station solve). Its
+ * pairs' residuals are not sent (thousands of them; rms_* summarise them). */
+static void continuous_message(const continuous_result *c, axyb_calibration_t *out,
+                               axyb_transform *tool, axyb_transform *base)
+{
+    const axyb_result *g = &c->r.result;
+    axyb_transform_inverse(&g->X, tool);
+    *base = g->Y;
+    out->status = AXYB_CALIBRATION_T_STATUS_OK;
+    out->method = (char *)axyb_method_name(g->method);
+    out->diagnostics = (char *)"continuous motion";
+    memcpy(out->tool_std_rotation, g->std_tool_rot, sizeof out->tool_std_rotation);
+    memcpy(out->tool_std_translation, g->std_tool_pos, sizeof out->tool_std_translation);
+    memcpy(out->base_std_rotation, g->std_base_rot, sizeof out->base_std_rotation);
+    memcpy(out->base_std_translation, g->std_base_pos, sizeof out->base_std_translation);
+    out->rms_position = g->rms_position;
+    out->rms_rotation = g->rms_rotation;
+    out->num_residuals = 0;
+    out->num_pairs = (int32_t)c->r.pairs;
+    out->continuous_pairs = (int32_t)c->r.pairs;
+    out->has_time_offset = 1;
+    out->tracker_late_ms = c->r.tracker_late_ms;
+    out->tracker_late_std_ms = c->r.std_ms;
+}
+
 /* The policy's last run as an LCM message; its arrays point into d and r (valid until the next
  * run). */
 static void calibration_message(axybd *d, int64_t utime, axyb_calibration_t *out, double *none_d,
@@ -103,6 +129,9 @@ static void calibration_message(axybd *d, int64_t utime, axyb_calibration_t *out
             }
         }
     }
+    const continuous_result *c = d->cont ? continuous_good(d->cont) : NULL;
+    if (c != NULL)
+        continuous_message(c, out, &tool, &base);
     pose_of(&tool, &out->tool_in_flange);
     pose_of(&base, &out->base_in_world);
 }
@@ -136,7 +165,7 @@ static const char *state_name(axybd *d, const station_stats *ss, int64_t now)
                 (d->tracker_last_mono && now - d->tracker_last_mono < 2000000);
     if (fresh && strcmp(ss->phase, "settling") == 0)
         return "station";
-    if (policy_calibrated(d->pol))
+    if (policy_calibrated(d->pol) || (d->cont && continuous_good(d->cont)))
         return "calibrated";
     return fresh ? "collecting" : "waiting";
 }
@@ -174,6 +203,12 @@ void publish_status(axybd *d, int64_t now)
     m.unauthenticated_messages = (int64_t)(ic.auth_unsigned + ic.auth_bad);
     m.refused_commands = (int64_t)d->refused_commands;
     m.excluded_pairs = store_excluded(d->store);
+    const continuous_result *cr = d->cont ? continuous_good(d->cont) : NULL;
+    if (cr != NULL) {
+        m.has_time_offset = 1;
+        m.tracker_late_ms = cr->r.tracker_late_ms;
+        m.tracker_late_std_ms = cr->r.std_ms;
+    }
     /* A second publisher on an input channel: said once a second at most, and in last_error. */
     if (interleaved != d->logged_interleaved) {
         snprintf(d->last_error, sizeof d->last_error,

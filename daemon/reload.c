@@ -139,6 +139,7 @@ void reload_apply(axybd *d)
             }
             store_set_max(d->store, d->cfg.max_pairs);
             d->last_error[0] = '\0';
+            daemon_continuous_setup(d);
             if (lcmlink_open(d) != 0) {
                 d->running = 0;
                 d->exit_code = 1;

@@ -7,6 +7,9 @@ endif()
 axyb_add_test(NAME daemon_config SOURCES test_config.c LIBS axybd_core LABELS daemon TIMEOUT 30)
 axyb_add_test(NAME daemon_station SOURCES test_station.c LIBS axybd_core LABELS daemon TIMEOUT 60)
 axyb_add_test(NAME daemon_store SOURCES test_store.c LIBS axybd_core LABELS daemon TIMEOUT 30)
+# [station] mode = continuous: the window's bounds, the worker (continuous.c).
+axyb_add_test(NAME daemon_continuous SOURCES test_continuous.c LIBS axybd_core LABELS daemon
+              TIMEOUT 60)
 # The MAC module every signer and axybd share (lcmtypes/axyb_auth.h).
 axyb_add_test(NAME daemon_auth SOURCES test_auth.c LIBS axyb_auth LABELS daemon TIMEOUT 30)
 # [robot] model options: a URDF model_file with base_link/tip_link, length_unit.

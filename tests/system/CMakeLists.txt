@@ -34,6 +34,17 @@ foreach(s hijack_tracker hijack_joints signed)
   math(EXPR i "${i} + 1")
 endforeach()
 
+# Issue 13's [station] mode: continuous (a 23 ms late tracker recovered with BASE and TOOL) and
+# stations said explicitly (unchanged by the late tracker), test_continuous.c.
+set(i 0)
+foreach(s continuous stations_mode)
+  axyb_add_test(NAME system_${s} SOURCES test_continuous.c syshelp.c
+                LIBS axyb_simcell axyb_formats axyb_lcmtypes LABELS system TIMEOUT 90)
+  target_compile_definitions(system_${s} PRIVATE CONT_SCENARIO=${i})
+  add_dependencies(system_${s} axybd axyb-sim-cell)
+  math(EXPR i "${i} + 1")
+endforeach()
+
 # system_record also records the session with lcm-logger; the decode tests read that log.
 set(session ${CMAKE_CURRENT_BINARY_DIR}/daemon-session.lcm)
 set_tests_properties(system_record PROPERTIES FIXTURES_SETUP daemon_session)
