@@ -99,6 +99,7 @@ typedef struct config {
     double cont_solve_interval_s; /* seconds between two solves */
     double cont_max_rate_hz;      /* samples per second per stream the window is sized for */
     double cont_max_offset_ms;    /* |offset| the cross-correlation searches */
+    double cont_pair_spacing_ms;  /* least time between two continuous pairs */
 
     /* [commands] */
     int commands_enabled;

@@ -146,6 +146,7 @@ static void settings_from(continuous *c, const config *cfg)
     c->max_rate_hz = cfg->cont_max_rate_hz;
     axyb_stream_options_default(&c->opt);
     c->opt.max_offset_ms = cfg->cont_max_offset_ms;
+    c->opt.pair_spacing_ms = cfg->cont_pair_spacing_ms;
     axyb_method m;
     axyb_error e;
     if (axyb_method_from_name(cfg->method, &m, &e) == AXYB_OK)

@@ -1,7 +1,7 @@
 # Continuous motion against stations over the same time (issue 13): delta, BASE/TOOL errors,
 # solve time and axybd's CPU. Run: build/bench/continuous/bench_continuous [--seconds 60]
 #   [--offset-ms 23] [--jitter-ms 1] [--tracker-hz 200] [--joints-hz 250] [--interval-s 10]
-#   [--port 7861] [--only continuous|stations]
+#   [--pair-spacing-ms 20] [--port 7861] [--only continuous|stations]
 if(NOT TARGET axybd)
   return()
 endif()

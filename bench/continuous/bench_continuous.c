@@ -11,8 +11,9 @@
  * and per thread from schedstat) and peak RSS.
  *
  * Run: build/bench/continuous/bench_continuous [--seconds 60] [--offset-ms 23] [--jitter-ms 1]
- *      [--tracker-hz 200] [--joints-hz 250] [--interval-s 10] [--port 7861] [--only
- * continuous|stations] Prints figures; never passes or fails on them. */
+ *      [--tracker-hz 200] [--joints-hz 250] [--interval-s 10] [--pair-spacing-ms 20]
+ *      [--port 7861] [--only continuous|stations]
+ * Prints figures; never passes or fails on them. */
 #include <fcntl.h>
 #include <math.h>
 #include <signal.h>
@@ -158,7 +159,7 @@ static void pump(lcm_t *lcm, double s)
 }
 
 typedef struct params {
-    double seconds, offset_ms, jitter_ms, tracker_hz, joints_hz, interval_s;
+    double seconds, offset_ms, jitter_ms, tracker_hz, joints_hz, interval_s, spacing_ms;
     int port;
 } params;
 
@@ -221,9 +222,10 @@ static void run(const params *P, int continuous, const char *dir)
     }
     fprintf(f,
             "[lcm]\nurl = %s\n\n[robot]\nmodel = puma560\n\n[state]\ndirectory = %s\n\n"
-            "[station]\nmode = %s\n\n[continuous]\nwindow_s = %g\nsolve_interval_s = %g\n",
+            "[station]\nmode = %s\n\n[continuous]\nwindow_s = %g\nsolve_interval_s = %g\n"
+            "pair_spacing_ms = %g\n",
             url, state, continuous ? "continuous" : "stations", P->seconds < 5 ? 5 : P->seconds,
-            P->interval_s);
+            P->interval_s, P->spacing_ms);
     fclose(f);
 
     lcm_t *lcm = lcm_create(url);
@@ -292,6 +294,7 @@ static void run(const params *P, int continuous, const char *dir)
     while (waitpid(sim, &st, WNOHANG) == 0)
         lcm_handle_timeout(lcm, 50);
     int64_t t_end = mono_us();
+    double cpu_end = proc_cpu_s(daemon);
     /* The solve of the whole window comes up to interval_s after the motion, plus its time. */
     int before = g.n;
     while (continuous && g.n == before && mono_us() - t_end < (int64_t)((P->interval_s + 30) * 1e6))
@@ -331,13 +334,15 @@ static void run(const params *P, int continuous, const char *dir)
         for (int i = 0; i < nth1; i++)
             printf(" %.1f %%", 100 * (th1[i] - th0[i]) / wall);
     }
-    printf("\n  peak RSS %.1f MB\n", hwm / 1024.0);
+    printf("\n  axybd CPU during the motion only: %.2f s over %.1f s = %.1f %%\n", cpu_end - cpu0,
+           (t_end - t0) / 1e6, 100 * (cpu_end - cpu0) / ((t_end - t0) / 1e6));
+    printf("  peak RSS %.1f MB\n", hwm / 1024.0);
     log_figures(logd, continuous);
 }
 
 int main(int argc, char **argv)
 {
-    params P = {60, 23, 1, 200, 250, 10, 7861};
+    params P = {60, 23, 1, 200, 250, 10, 20, 7861};
     const char *only = NULL;
     for (int i = 1; i + 1 < argc; i += 2) {
         const char *o = argv[i], *v = argv[i + 1];
@@ -353,6 +358,8 @@ int main(int argc, char **argv)
             P.joints_hz = atof(v);
         else if (strcmp(o, "--interval-s") == 0)
             P.interval_s = atof(v);
+        else if (strcmp(o, "--pair-spacing-ms") == 0)
+            P.spacing_ms = atof(v);
         else if (strcmp(o, "--port") == 0)
             P.port = atoi(v);
         else if (strcmp(o, "--only") == 0)

@@ -35,9 +35,10 @@ foreach(s hijack_tracker hijack_joints signed)
 endforeach()
 
 # Issue 13's [station] mode: continuous (a 23 ms late tracker recovered with BASE and TOOL) and
-# stations said explicitly (unchanged by the late tracker), test_continuous.c.
+# stations said explicitly (unchanged by the late tracker), both (station pairs beside the
+# continuous solve, which is published), test_continuous.c.
 set(i 0)
-foreach(s continuous stations_mode)
+foreach(s continuous stations_mode both_modes)
   axyb_add_test(NAME system_${s} SOURCES test_continuous.c syshelp.c
                 LIBS axyb_simcell axyb_formats axyb_lcmtypes LABELS system TIMEOUT 90)
   target_compile_definitions(system_${s} PRIVATE CONT_SCENARIO=${i})

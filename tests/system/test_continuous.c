@@ -8,7 +8,10 @@
  * CONT_SCENARIO 1 (stations): the same late tracker, stop-and-go stations and mode = stations
  * said explicitly: the station path is what it was (every station a pair, the truth within the
  * station tests' tolerances: averages at rest do not see the offset), and no time offset is
- * published. */
+ * published.
+ * CONT_SCENARIO 2 (both): the late tracker, stations, mode = both: the station path gives its
+ * pairs (status counts every station) and the continuous solve, from the motion between the
+ * stations, is what is published in the end, with the offset. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -35,6 +38,7 @@ typedef struct seen {
     int status_has_offset;
     double status_late_ms, status_late_std_ms;
     char status_state[32];
+    int status_pairs;
 } seen;
 
 static void pose_to(const axyb_pose_t *p, axyb_transform *out)
@@ -72,6 +76,7 @@ static void on_status(const lcm_recv_buf_t *rb, const char *ch, const axyb_daemo
     s->status_has_offset = m->has_time_offset;
     s->status_late_ms = m->tracker_late_ms;
     s->status_late_std_ms = m->tracker_late_std_ms;
+    s->status_pairs = m->pairs;
     snprintf(s->status_state, sizeof s->status_state, "%s", m->state);
 }
 
@@ -93,19 +98,24 @@ static char *read_text(const char *path)
     return t;
 }
 
-static void run(int continuous)
+static void run(int mode)
 {
-    const char *name = continuous ? "continuous" : "stations";
+    static const char *const names[] = {"continuous", "stations", "both"};
+    static const char *const configs[] = {
+        "[station]\nmode = continuous\n\n[continuous]\nwindow_s = 60\nsolve_interval_s = 5\n",
+        "[station]\nmode = stations\nsettle_time = 0.6\n",
+        "[station]\nmode = both\nsettle_time = 0.6\n\n[continuous]\nwindow_s = 60\n"
+        "solve_interval_s = 5\n"};
+    const char *name = names[mode];
+    int continuous = mode != 1; /* a continuous solve is expected */
+    int stations = mode == 2 ? 8 : 6;
     char dir[600], url[128], cfg[700], logd[700], logs[700];
     sys_tmpdir(name, dir, sizeof dir);
-    sys_url(continuous ? 7721 : 7722, url, sizeof url);
+    sys_url(7721 + mode, url, sizeof url);
     snprintf(cfg, sizeof cfg, "%s/axybd.conf", dir);
     snprintf(logd, sizeof logd, "%s/axybd.log", dir);
     snprintf(logs, sizeof logs, "%s/sim.log", dir);
-    sys_write_config(cfg, url, dir,
-                     continuous ? "[station]\nmode = continuous\n\n[continuous]\nwindow_s = 60\n"
-                                  "solve_interval_s = 5\n"
-                                : "[station]\nmode = stations\nsettle_time = 0.6\n");
+    sys_write_config(cfg, url, dir, configs[mode]);
     lcm_t *lcm = lcm_create(url);
     assert_non_null(lcm);
     seen s;
@@ -135,9 +145,9 @@ static void run(int continuous)
                         NULL};
     char *sim_st[] = {AXYB_BINARY_DIR "/tools/sim/axyb-sim-cell",
                       "--seed",
-                      "22",
+                      mode == 2 ? "23" : "22",
                       "--stations",
-                      "6",
+                      mode == 2 ? "8" : "6",
                       "--dwell",
                       "1.5",
                       "--move",
@@ -150,9 +160,9 @@ static void run(int continuous)
                       "--lcm-url",
                       url,
                       NULL};
-    pid_t sim = sys_spawn(continuous ? sim_cont : sim_st, logs, NULL);
+    pid_t sim = sys_spawn(mode == 0 ? sim_cont : sim_st, logs, NULL);
     assert_true(sim > 0);
-    double plan = continuous ? 25.0 : 6 * 1.5 + 5 * 1.0;
+    double plan = mode == 0 ? 25.0 : stations * 1.5 + (stations - 1) * 1.0;
     pump(lcm, plan);
     int sim_rc = sys_wait(sim, 10.0);
     /* The last solve: up to solve_interval_s after the motion ended, and its own time. */
@@ -211,6 +221,9 @@ static void run(int continuous)
         assert_true(fabs(s.status_late_ms - c->tracker_late_ms) < 1e-9);
         assert_true(fabs(s.status_late_std_ms - c->tracker_late_std_ms) < 1e-9);
         assert_string_equal(s.status_state, "calibrated");
+        /* mode both: every station is a pair (the station path works beside the continuous
+         * one), and the continuous solve is what is published. */
+        assert_int_equal(s.status_pairs, mode == 2 ? stations : 0);
         const char *to = strstr(json, "\"time_offset\"");
         assert_non_null(to);
         const char *lm = strstr(to, "\"tracker_late_ms\":");
@@ -224,7 +237,8 @@ static void run(int continuous)
     } else {
         assert_false(c->has_time_offset);
         assert_int_equal(c->continuous_pairs, 0);
-        assert_int_equal(c->num_pairs, 6);
+        assert_int_equal(c->num_pairs, stations);
+        assert_int_equal(s.status_pairs, stations);
         assert_false(s.status_has_offset);
         assert_null(strstr(json, "time_offset"));
     }
@@ -241,7 +255,7 @@ static void run(int continuous)
 static void test_mode(void **state)
 {
     (void)state;
-    run(CONT_SCENARIO == 0);
+    run(CONT_SCENARIO);
 }
 
 int main(void)
