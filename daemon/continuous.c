@@ -10,6 +10,7 @@
 #include <time.h>
 
 #include "axyb/formats.h"
+#include "axyb/streams.h"
 #include "axyb/transform.h"
 
 /* A ring of samples of one stream: the newest at (head + n - 1) % cap. */
@@ -207,6 +208,7 @@ continuous *continuous_create(const config *cfg, char *err, size_t err_len)
         free(c);
         return NULL;
     }
+    pthread_setname_np(c->thread, "axybd-solve"); /* top -H, /proc/PID/task/TID/comm */
     return c;
 }
 
@@ -351,26 +353,7 @@ char *continuous_json(const continuous *c)
     char *base = axyb_calibration_json(&c->good.r.result, NULL, 0);
     if (base == NULL)
         return NULL;
-    /* "time_offset" goes in as the object's last member (issue 13's shape). */
-    char *end = strrchr(base, '}');
-    if (end == NULL)
-        return base;
-    size_t head = (size_t)(end - base);
-    char tail[192];
-    int n = snprintf(tail, sizeof tail,
-                     ",\n  \"time_offset\": {\"tracker_late_ms\": %.6f, \"std_ms\": %.6f, "
-                     "\"pairs\": %zu}\n}\n",
-                     c->good.r.tracker_late_ms, c->good.r.std_ms, c->good.r.pairs);
-    char *out = malloc(head + (size_t)n + 1);
-    if (out == NULL) {
-        free(base);
-        return NULL;
-    }
-    /* Trim the whitespace before the closing brace so the comma follows the last member. */
-    while (head > 0 && (base[head - 1] == '\n' || base[head - 1] == ' '))
-        head--;
-    memcpy(out, base, head);
-    memcpy(out + head, tail, (size_t)n + 1);
+    char *out = axyb_time_offset_json_append(base, c->good.r.tracker_late_ms, c->good.r.std_ms);
     free(base);
     return out;
 }

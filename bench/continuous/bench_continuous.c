@@ -106,8 +106,9 @@ static double proc_cpu_s(pid_t pid)
     return (double)(ut + st) / (double)sysconf(_SC_CLK_TCK);
 }
 
-/* Per-thread run time (schedstat, ns) of pid's threads, in tid order: the main loop first. */
-static int thread_cpu(pid_t pid, double *cpu, int max)
+/* Per-thread run time (schedstat, ns) of pid's threads, in tid order (the main loop first),
+ * and their names (axybd-solve: continuous.c's worker; LCM's receive thread keeps axybd's). */
+static int thread_cpu(pid_t pid, double *cpu, char (*name)[16], int max)
 {
     int n = 0;
     for (int tid = pid; tid < pid + 64 && n < max; tid++) {
@@ -117,8 +118,16 @@ static int thread_cpu(pid_t pid, double *cpu, int max)
         if (f == NULL)
             continue;
         unsigned long long ns = 0;
-        if (fscanf(f, "%llu", &ns) == 1)
+        if (fscanf(f, "%llu", &ns) == 1) {
+            snprintf(path, sizeof path, "/proc/%d/task/%d/comm", (int)pid, tid);
+            FILE *g = fopen(path, "r");
+            name[n][0] = '\0';
+            if (g && fgets(name[n], 16, g))
+                name[n][strcspn(name[n], "\n")] = '\0';
+            if (g)
+                fclose(g);
             cpu[n++] = (double)ns * 1e-9;
+        }
         fclose(f);
     }
     return n;
@@ -287,7 +296,8 @@ static void run(const params *P, int continuous, const char *dir)
                      NULL};
     double cpu0 = proc_cpu_s(daemon);
     double th0[8] = {0}, th1[8] = {0};
-    int nth0 = thread_cpu(daemon, th0, 8);
+    char names[8][16];
+    int nth0 = thread_cpu(daemon, th0, names, 8);
     int64_t t0 = mono_us();
     pid_t sim = spawn(continuous ? cargv : sargv, logs);
     int st = 0;
@@ -302,7 +312,7 @@ static void run(const params *P, int continuous, const char *dir)
     pump(lcm, 0.3);
     int64_t t1 = mono_us();
     double cpu1 = proc_cpu_s(daemon);
-    int nth1 = thread_cpu(daemon, th1, 8);
+    int nth1 = thread_cpu(daemon, th1, names, 8);
     long hwm = proc_kb(daemon, "VmHWM:");
     kill(daemon, SIGTERM);
     waitpid(daemon, NULL, 0);
@@ -330,9 +340,9 @@ static void run(const params *P, int continuous, const char *dir)
     printf("  axybd CPU %.2f s over %.1f s = %.1f %% of one core (whole process, utime+stime)",
            cpu1 - cpu0, wall, 100 * (cpu1 - cpu0) / wall);
     if (nth0 == nth1) {
-        printf("; threads (schedstat, tid order: loop, then LCM / worker):");
+        printf("; threads (schedstat, tid order: the loop first):");
         for (int i = 0; i < nth1; i++)
-            printf(" %.1f %%", 100 * (th1[i] - th0[i]) / wall);
+            printf(" %s %.1f %%", names[i], 100 * (th1[i] - th0[i]) / wall);
     }
     printf("\n  axybd CPU during the motion only: %.2f s over %.1f s = %.1f %%\n", cpu_end - cpu0,
            (t_end - t0) / 1e6, 100 * (cpu_end - cpu0) / ((t_end - t0) / 1e6));
