@@ -134,6 +134,8 @@ void commands_on_message(const lcm_recv_buf_t *rbuf, const char *channel, void *
         daemon_log("command: reset (%d pairs archived%s%s)", n, n ? " as " : "", path);
         store_clear(d->store);
         daemon_save_pairs(d);
+        if (d->cont)
+            continuous_clear(d->cont); /* the motion before the reset is not solved with */
         break;
     }
     case AXYB_COMMAND_T_DROP_PAIR:

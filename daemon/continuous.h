@@ -46,7 +46,7 @@ int continuous_configure(continuous *c, const config *cfg, char *err, size_t err
 /* Samples in stream order; one whose utime does not increase is dropped and counted. */
 void continuous_add_tracker(continuous *c, const tracker_sample *s);
 void continuous_add_joints(continuous *c, const joint_sample *s);
-/* Drops the window (a RESET command). */
+/* Drops the window (a RESET command); the last good result stays. */
 void continuous_clear(continuous *c);
 
 /* Called from the loop: starts a solve when solve_interval_s has passed since the last one
