@@ -9,6 +9,9 @@ axyb_add_test(NAME daemon_station SOURCES test_station.c LIBS axybd_core LABELS 
 axyb_add_test(NAME daemon_store SOURCES test_store.c LIBS axybd_core LABELS daemon TIMEOUT 30)
 # The udpm input receiver against liblcm's sender: fragments, oversize, a full buffer.
 axyb_add_test(NAME daemon_lcmrx SOURCES test_lcmrx.c LIBS axybd_core LABELS daemon TIMEOUT 30)
+# [station] mode = continuous: the window's bounds, the worker (continuous.c).
+axyb_add_test(NAME daemon_continuous SOURCES test_continuous.c LIBS axybd_core LABELS daemon
+              TIMEOUT 60)
 # The MAC module every signer and axybd share (lcmtypes/axyb_auth.h).
 axyb_add_test(NAME daemon_auth SOURCES test_auth.c LIBS axyb_auth LABELS daemon TIMEOUT 30)
 # [robot] model options: a URDF model_file with base_link/tip_link, length_unit.
