@@ -13,6 +13,8 @@ add_library(axyb STATIC
 target_sources(axyb PRIVATE src/models.cpp)
 # Kinematic calibration (issue 14): the robot's geometry beside BASE and TOOL.
 target_sources(axyb PRIVATE src/kinematics.cpp)
+# Pose planning (issue 12): optimal design on the Fisher information, for axyb-plan and axybd.
+target_sources(axyb PRIVATE src/plan.cpp)
 target_include_directories(axyb PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                 PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 # Eigen is header-only and private: installed consumers never need it.

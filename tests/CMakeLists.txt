@@ -16,3 +16,5 @@ foreach(dir IN LISTS dirs)
 endforeach()
 # Kinematic calibration (issue 14).
 add_subdirectory(kinematics)
+# Pose planning (issue 12).
+add_subdirectory(plan)

@@ -29,6 +29,7 @@
 
 #include "axyb/kinematics.h"
 #include "core.hpp"
+#include "kin_design.hpp"
 #include "noise.hpp"
 #include "refine.hpp"
 #include "se3.hpp"
@@ -1173,6 +1174,67 @@ axyb_status kin_solve(const axyb_robot_model *nominal, const axyb_kin_sample *sa
 }
 
 } // namespace
+
+// The planner's view (kin_design.hpp): the pool as zero-residual samples, identify() on them, then
+// sample_lin()'s Jacobian of the identified set, the 12 BASE/TOOL columns first in pair_dense's
+// order.
+axyb_status kin_design(const axyb_robot_model &model, const Pose &base, const Pose &tool,
+                       const double *pool, std::size_t count, const double *extra,
+                       std::size_t extra_count, double sigma_rot, double sigma_pos,
+                       KinDesign *out, axyb_error *err)
+{
+    axyb_kin_options o;
+    axyb_kin_options_default(&o);
+    Problem P;
+    P.defs = make_defs(model, o);
+    P.rot_given = P.pos_given = true;
+    P.sig_rot = sigma_rot;
+    P.sig_pos = sigma_pos;
+    State s;
+    s.model = model;
+    s.base = base;
+    s.tool = tool;
+    const int n = model.joints;
+    auto sample_at = [&](const double *q) {
+        Sample x;
+        std::memset(x.q, 0, sizeof x.q);
+        for (int j = 0; j < n; ++j)
+            x.q[j] = q[j];
+        x.A = base * chain(model, x.q, nullptr, nullptr) * tool;
+        x.sr = x.sp = 0;
+        return x;
+    };
+    P.d.reserve(count);
+    for (std::size_t i = 0; i < count; ++i)
+        P.d.push_back(sample_at(pool + i * (std::size_t)n));
+    P.inlier.assign(count, 1);
+    std::vector<int> active;
+    std::vector<std::string> reasons;
+    double obs = 0, cond = 0;
+    axyb_status st = identify(&P, s, o.rank_tol, &active, &reasons, &obs, &cond, err);
+    if (st != AXYB_OK)
+        return st;
+    // BASE/TOOL first, by their pair_dense column; then the model parameters in def order.
+    std::vector<int> order(12, -1);
+    for (int k : active)
+        if (P.defs[k].bt_col >= 0)
+            order[P.defs[k].bt_col] = k;
+    for (int k : active)
+        if (P.defs[k].bt_col < 0)
+            order.push_back(k);
+    P.active = order;
+    P.cm = make_colmap(P.defs, P.active, n);
+    out->params = (int)order.size();
+    out->J.assign(count + extra_count, Mat6X(6, (Eigen::Index)order.size()));
+    std::vector<Axis> axes(order.size());
+    Vec6 r;
+    for (std::size_t i = 0; i < count + extra_count; ++i) {
+        const Sample x = i < count ? P.d[i] : sample_at(extra + (i - count) * (std::size_t)n);
+        sample_lin(P, s, x, &r, &out->J[i], &axes);
+    }
+    return AXYB_OK;
+}
+
 } // namespace axyb
 
 using namespace axyb;
