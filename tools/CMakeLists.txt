@@ -8,3 +8,5 @@ foreach(dir solve study sim bridge sim-ndi sim-can watch command)
     add_subdirectory(${dir})
   endif()
 endforeach()
+# Pose planning (issue 12).
+add_subdirectory(plan)

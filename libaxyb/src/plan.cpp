@@ -655,9 +655,7 @@ axyb_status axyb_plan_sample(const axyb_robot_model *model, uint64_t seed, size_
         return set_error(err, AXYB_EINVAL, -1, "plan_sample: model: %s", e.message);
     for (int j = 0; j < model->joints; ++j)
         if (!model->link[j].has_limits)
-            return set_error(err, AXYB_EINVAL, j,
-                             "plan_sample: joint %d%s%s%s has no limits (give candidates, or "
-                             "limits)",
+            return set_error(err, AXYB_EINVAL, j, "plan_sample: joint %d%s%s%s has no limits",
                              j + 1, model->link[j].name[0] ? " (" : "", model->link[j].name,
                              model->link[j].name[0] ? ")" : "");
     uint64_t s = seed;
