@@ -2,3 +2,9 @@
 # Monte-Carlo check that planned poses beat random ones.
 axyb_add_test(NAME test_plan SOURCES test_plan.cpp LIBS axyb Eigen3::Eigen LABELS plan
               TIMEOUT 600)
+# axyb-plan, the real binary on temporary files.
+if(AXYB_BUILD_TOOLS)
+  axyb_add_test(NAME test_cli_plan SOURCES test_cli_plan.c LIBS m LABELS plan cli TIMEOUT 120)
+  target_compile_definitions(test_cli_plan PRIVATE AXYB_PLAN_BIN="$<TARGET_FILE:axyb-plan>")
+  add_dependencies(test_cli_plan axyb-plan)
+endif()
