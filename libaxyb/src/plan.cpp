@@ -31,10 +31,6 @@ namespace axyb
 namespace
 {
 
-using MatX = Eigen::MatrixXd;
-using VecX = Eigen::VectorXd;
-using Mat6X = Eigen::Matrix<double, 6, Eigen::Dynamic>;
-using Mat3X = Eigen::Matrix<double, 3, Eigen::Dynamic>;
 using Mat6 = Eigen::Matrix<double, 6, 6>;
 using RowMap12 = Eigen::Map<const Eigen::Matrix<double, 12, 12, Eigen::RowMajor>>;
 
@@ -105,48 +101,54 @@ Mat6x12 bt_jacobian(const axyb_robot_model &m, const Pose &base, const Pose &too
     return J;
 }
 
-// The planning problem: weighted candidate Jacobians and the workspace's tool-point maps.
-struct Design {
+// The planning problem: weighted candidate Jacobians and the workspace's tool-point maps. P = 12
+// (TOOL, BASE: fixed-size products, the common case and the live guidance) or Eigen::Dynamic
+// (with the kinematic parameters).
+template <int P> struct Design {
+    using Mat6P = Eigen::Matrix<double, 6, P>;
+    using Mat3P = Eigen::Matrix<double, 3, P>;
+    using MatP = Eigen::Matrix<double, P, P>;
     int p = 12;
-    std::vector<Mat6X> Jw; // W^1/2 J per candidate
-    std::vector<Mat3X> G;  // tool-point tangent map per workspace configuration
-    MatX M;                // mean_w G_w^T G_w
+    std::vector<Mat6P> Jw; // W^1/2 J per candidate
+    std::vector<Mat3P> G;  // tool-point tangent map per workspace configuration
+    MatP M;                // mean_w G_w^T G_w
+    void finish()
+    {
+        M = MatP::Zero(p, p);
+        for (const Mat3P &g : G)
+            M.noalias() += g.transpose() * g;
+        M /= double(G.size());
+    }
 };
+using Design12 = Design<12>;
+using DesignX = Design<Eigen::Dynamic>;
 
-void finish_design(Design *d)
+template <class J> void weight(J *w, double sr, double sp)
 {
-    d->M = MatX::Zero(d->p, d->p);
-    for (const Mat3X &g : d->G)
-        d->M.noalias() += g.transpose() * g;
-    d->M /= double(d->G.size());
-}
-
-Mat6X weight(const Mat6X &J, double sr, double sp)
-{
-    Mat6X w = J;
-    w.topRows(3) /= sr;
-    w.bottomRows(3) /= sp;
-    return w;
+    w->topRows(3) /= sr;
+    w->bottomRows(3) /= sp;
 }
 
 void design_bt(const axyb_robot_model &m, const Pose &base, const Pose &tool, const double *cand,
                std::size_t count, const double *ws, std::size_t wcount, double sr, double sp,
-               Design *d)
+               Design12 *d)
 {
     const std::size_t n = (std::size_t)m.joints;
     d->p = 12;
     d->Jw.resize(count);
-    for (std::size_t i = 0; i < count; ++i)
-        d->Jw[i] = weight(bt_jacobian(m, base, tool, cand + i * n), sr, sp);
+    for (std::size_t i = 0; i < count; ++i) {
+        d->Jw[i] = bt_jacobian(m, base, tool, cand + i * n);
+        weight(&d->Jw[i], sr, sp);
+    }
     d->G.resize(wcount);
     for (std::size_t w = 0; w < wcount; ++w)
         d->G[w] = -bt_jacobian(m, base, tool, ws + w * n).bottomRows(3);
-    finish_design(d);
+    d->finish();
 }
 
 axyb_status design_kin(const axyb_robot_model &m, const Pose &base, const Pose &tool,
                        const double *cand, std::size_t count, const double *ws, std::size_t wcount,
-                       double sr, double sp, Design *d, axyb_error *err)
+                       double sr, double sp, DesignX *d, axyb_error *err)
 {
     KinDesign kd;
     axyb_status st = kin_design(m, base, tool, cand, count, ws, wcount, sr, sp, &kd, err);
@@ -154,32 +156,36 @@ axyb_status design_kin(const axyb_robot_model &m, const Pose &base, const Pose &
         return st;
     d->p = kd.params;
     d->Jw.resize(count);
-    for (std::size_t i = 0; i < count; ++i)
-        d->Jw[i] = weight(kd.J[i], sr, sp);
+    for (std::size_t i = 0; i < count; ++i) {
+        d->Jw[i] = kd.J[i];
+        weight(&d->Jw[i], sr, sp);
+    }
     d->G.resize(wcount);
     for (std::size_t w = 0; w < wcount; ++w)
         d->G[w] = -kd.J[count + w].bottomRows(3);
-    finish_design(d);
+    d->finish();
     return AXYB_OK;
 }
 
 // Scores of one step: for the current C (and D = C M C for I-optimal), the criterion's gain of
 // each candidate (larger is better): the log det increase, or the decrease of trace(M C).
-struct Scorer {
-    const Design *d;
+template <int P> struct Scorer {
+    using MatP = typename Design<P>::MatP;
+    using Mat6P = typename Design<P>::Mat6P;
+    const Design<P> *d;
     axyb_plan_criterion crit;
-    MatX C, D;
+    MatP C, D;
 
-    void set(const MatX &N)
+    void set_cov(const MatP &Cov)
     {
-        C = N.llt().solve(MatX::Identity(d->p, d->p));
-        C = 0.5 * (C + C.transpose());
+        C = 0.5 * (Cov + Cov.transpose());
         if (crit == AXYB_PLAN_I_OPTIMAL)
             D = C * d->M * C;
     }
-    double gain(const Mat6X &Jw) const
+    void set(const MatP &N) { set_cov(N.llt().solve(MatP::Identity(d->p, d->p))); }
+    double gain(const Mat6P &Jw) const
     {
-        const Mat6X U = Jw * C; // 6 x p
+        const Mat6P U = Jw * C; // 6 x p
         Mat6 S = U * Jw.transpose();
         S.diagonal().array() += 1.0;
         const Eigen::LLT<Mat6> llt(S);
@@ -192,22 +198,26 @@ struct Scorer {
     }
 };
 
-double criterion_value(const Design &d, axyb_plan_criterion crit, const MatX &N)
+template <int P>
+double criterion_value(const Design<P> &d, axyb_plan_criterion crit,
+                       const typename Design<P>::MatP &N)
 {
-    const Eigen::LLT<MatX> llt(N);
+    using MatP = typename Design<P>::MatP;
+    const Eigen::LLT<MatP> llt(N);
     if (crit == AXYB_PLAN_D_OPTIMAL) {
-        const MatX L = llt.matrixL();
+        const MatP L = llt.matrixL();
         return 2.0 * L.diagonal().array().log().sum(); // larger is better
     }
-    const MatX C = llt.solve(MatX::Identity(d.p, d.p));
+    const MatP C = llt.solve(MatP::Identity(d.p, d.p));
     return -(d.M.cwiseProduct(C)).sum(); // -trace(M C): larger is better
 }
 
 // Per-configuration predicted std sqrt(trace(G C G^T)): max and RMS.
-void tool_std(const Design &d, const MatX &C, double *smax, double *srms)
+template <int P>
+void tool_std(const Design<P> &d, const typename Design<P>::MatP &C, double *smax, double *srms)
 {
     double mx = 0, s2 = 0;
-    for (const Mat3X &g : d.G) {
+    for (const auto &g : d.G) {
         const double v = std::max((g * C * g.transpose()).trace(), 0.0);
         mx = std::max(mx, v);
         s2 += v;
@@ -338,6 +348,105 @@ axyb_status check_pool(const axyb_robot_model &m, const double *cand, std::size_
     return AXYB_OK;
 }
 
+// Greedy selection, exchange and the final check on one design; *sel gets the chosen indices.
+template <int P>
+axyb_status select_core(const Design<P> &d, std::size_t count, std::size_t n,
+                        const axyb_plan_options &o, std::vector<std::size_t> *selp, double *std_max,
+                        double *std_rms, axyb_error *err)
+{
+    const int p = d.p;
+    // The ridge: kRidge of the pool's mean information diagonal, per parameter (units differ).
+    using MatP = typename Design<P>::MatP;
+    using VecP = Eigen::Matrix<double, P, 1>;
+    VecP diag = VecP::Zero(p);
+    for (const auto &J : d.Jw)
+        diag += J.colwise().squaredNorm().transpose();
+    diag /= double(count);
+    MatP N0 = MatP::Zero(p, p);
+    for (int k = 0; k < p; ++k)
+        N0(k, k) = kRidge * std::max(diag[k], 1e-300);
+
+    std::vector<std::size_t> &sel = *selp;
+    sel.clear();
+    std::vector<char> in(count, 0);
+    MatP N = N0;
+    Scorer<P> sc{&d, o.criterion, MatP(), MatP()};
+    // Greedy.
+    for (std::size_t k = 0; k < n; ++k) {
+        sc.set(N);
+        double bg = -HUGE_VAL;
+        std::size_t bi = count;
+        for (std::size_t i = 0; i < count; ++i) {
+            if (in[i])
+                continue;
+            const double g = sc.gain(d.Jw[i]);
+            if (g > bg) {
+                bg = g;
+                bi = i;
+            }
+        }
+        if (bi == count)
+            return set_error(err, AXYB_EDEGENERATE, -1, "plan: no candidate adds information");
+        sel.push_back(bi);
+        in[bi] = 1;
+        N.noalias() += d.Jw[bi].transpose() * d.Jw[bi];
+    }
+    // Exchange: each selected configuration in turn leaves, and the best candidate (it included)
+    // takes its place.
+    double cur = criterion_value<P>(d, o.criterion, N);
+    for (int pass = 0; pass < o.exchange_passes; ++pass) {
+        bool changed = false;
+        for (std::size_t k = 0; k < n; ++k) {
+            const std::size_t out_i = sel[k];
+            MatP Nm = N;
+            Nm.noalias() -= d.Jw[out_i].transpose() * d.Jw[out_i];
+            sc.set(Nm);
+            double bg = sc.gain(d.Jw[out_i]);
+            std::size_t bi = out_i;
+            for (std::size_t i = 0; i < count; ++i) {
+                if (in[i])
+                    continue;
+                const double g = sc.gain(d.Jw[i]);
+                if (g > bg * (1.0 + 1e-12) + 1e-300) {
+                    bg = g;
+                    bi = i;
+                }
+            }
+            if (bi == out_i)
+                continue;
+            MatP Nn = Nm;
+            Nn.noalias() += d.Jw[bi].transpose() * d.Jw[bi];
+            const double v = criterion_value<P>(d, o.criterion, Nn);
+            if (!(v > cur + 1e-12 * std::fabs(cur)))
+                continue;
+            in[out_i] = 0;
+            in[bi] = 1;
+            sel[k] = bi;
+            N = Nn;
+            cur = v;
+            changed = true;
+        }
+        if (!changed)
+            break;
+    }
+    // The design without the ridge must determine every parameter.
+    const MatP Nt = N - N0;
+    Eigen::SelfAdjointEigenSolver<MatP> es(
+        Nt.cwiseQuotient((diag.cwiseSqrt() * diag.cwiseSqrt().transpose()).cwiseMax(1e-300)));
+    const double ev_min = es.eigenvalues()[0], ev_max = es.eigenvalues()[p - 1];
+    if (!(ev_min > 1e-12 * ev_max))
+        return set_error(err, AXYB_EDEGENERATE, -1,
+                         "plan: the %zu selected configurations do not determine the %d "
+                         "parameters (scaled information condition %.3g); the pool lacks "
+                         "rotation variety",
+                         n, p, ev_min > 0 ? ev_max / ev_min : HUGE_VAL);
+    if (std_max != nullptr || std_rms != nullptr) {
+        const MatP C = Nt.llt().solve(MatP::Identity(p, p));
+        tool_std<P>(d, C, std_max, std_rms);
+    }
+    return AXYB_OK;
+}
+
 axyb_status select_impl(const axyb_robot_model *model, const axyb_transform *base_c,
                         const axyb_transform *tool_c, const double *cand, std::size_t count,
                         std::size_t n, const double *ws, std::size_t wcount,
@@ -373,101 +482,20 @@ axyb_status select_impl(const axyb_robot_model *model, const axyb_transform *bas
     if ((st = check_pool(*model, cand, count, err)) != AXYB_OK)
         return st;
     const Pose base = pose_from(*base_c), tool = pose_from(*tool_c);
-    Design d;
+    std::vector<std::size_t> sel;
     if (o.kinematics) {
+        DesignX d;
         if ((st = design_kin(*model, base, tool, cand, count, ws, wcount, o.sigma_rot, o.sigma_pos,
                              &d, err)) != AXYB_OK)
             return st;
+        st = select_core<Eigen::Dynamic>(d, count, n, o, &sel, std_max, std_rms, err);
     } else {
+        Design12 d;
         design_bt(*model, base, tool, cand, count, ws, wcount, o.sigma_rot, o.sigma_pos, &d);
+        st = select_core<12>(d, count, n, o, &sel, std_max, std_rms, err);
     }
-    const int p = d.p;
-    // The ridge: kRidge of the pool's mean information diagonal, per parameter (units differ).
-    VecX diag = VecX::Zero(p);
-    for (const Mat6X &J : d.Jw)
-        diag += J.colwise().squaredNorm().transpose();
-    diag /= double(count);
-    MatX N0 = MatX::Zero(p, p);
-    for (int k = 0; k < p; ++k)
-        N0(k, k) = kRidge * std::max(diag[k], 1e-300);
-
-    std::vector<std::size_t> sel;
-    std::vector<char> in(count, 0);
-    MatX N = N0;
-    Scorer sc{&d, o.criterion, MatX(), MatX()};
-    // Greedy.
-    for (std::size_t k = 0; k < n; ++k) {
-        sc.set(N);
-        double bg = -HUGE_VAL;
-        std::size_t bi = count;
-        for (std::size_t i = 0; i < count; ++i) {
-            if (in[i])
-                continue;
-            const double g = sc.gain(d.Jw[i]);
-            if (g > bg) {
-                bg = g;
-                bi = i;
-            }
-        }
-        if (bi == count)
-            return set_error(err, AXYB_EDEGENERATE, -1, "plan: no candidate adds information");
-        sel.push_back(bi);
-        in[bi] = 1;
-        N.noalias() += d.Jw[bi].transpose() * d.Jw[bi];
-    }
-    // Exchange: each selected configuration in turn leaves, and the best candidate (it included)
-    // takes its place.
-    double cur = criterion_value(d, o.criterion, N);
-    for (int pass = 0; pass < o.exchange_passes; ++pass) {
-        bool changed = false;
-        for (std::size_t k = 0; k < n; ++k) {
-            const std::size_t out_i = sel[k];
-            MatX Nm = N;
-            Nm.noalias() -= d.Jw[out_i].transpose() * d.Jw[out_i];
-            sc.set(Nm);
-            double bg = sc.gain(d.Jw[out_i]);
-            std::size_t bi = out_i;
-            for (std::size_t i = 0; i < count; ++i) {
-                if (in[i])
-                    continue;
-                const double g = sc.gain(d.Jw[i]);
-                if (g > bg * (1.0 + 1e-12) + 1e-300) {
-                    bg = g;
-                    bi = i;
-                }
-            }
-            if (bi == out_i)
-                continue;
-            MatX Nn = Nm;
-            Nn.noalias() += d.Jw[bi].transpose() * d.Jw[bi];
-            const double v = criterion_value(d, o.criterion, Nn);
-            if (!(v > cur + 1e-12 * std::fabs(cur)))
-                continue;
-            in[out_i] = 0;
-            in[bi] = 1;
-            sel[k] = bi;
-            N = Nn;
-            cur = v;
-            changed = true;
-        }
-        if (!changed)
-            break;
-    }
-    // The design without the ridge must determine every parameter.
-    MatX Nt = N - N0;
-    Eigen::SelfAdjointEigenSolver<MatX> es(
-        Nt.cwiseQuotient((diag.cwiseSqrt() * diag.cwiseSqrt().transpose()).cwiseMax(1e-300)));
-    const double ev_min = es.eigenvalues()[0], ev_max = es.eigenvalues()[p - 1];
-    if (!(ev_min > 1e-12 * ev_max))
-        return set_error(err, AXYB_EDEGENERATE, -1,
-                         "plan: the %zu selected configurations do not determine the %d "
-                         "parameters (scaled information condition %.3g); the pool lacks "
-                         "rotation variety",
-                         n, p, ev_min > 0 ? ev_max / ev_min : HUGE_VAL);
-    if (std_max != nullptr || std_rms != nullptr) {
-        const MatX C = Nt.llt().solve(MatX::Identity(p, p));
-        tool_std(d, C, std_max, std_rms);
-    }
+    if (st != AXYB_OK)
+        return st;
     visiting_order(cand, nj, &sel, o.order_passes);
     for (std::size_t k = 0; k < n; ++k)
         chosen[k] = sel[k];
@@ -520,8 +548,8 @@ axyb_status axyb_plan_pair_information(const axyb_robot_model *model, const axyb
         return set_error(err, AXYB_EINVAL, -1, "%s: NULL argument", fn);
     if ((st = check_rows(q, 1, model->joints, "configuration", fn, err)) != AXYB_OK)
         return st;
-    const Mat6X Jw =
-        weight(bt_jacobian(*model, pose_from(*base), pose_from(*tool), q), sigma_rot, sigma_pos);
+    Mat6x12 Jw = bt_jacobian(*model, pose_from(*base), pose_from(*tool), q);
+    weight(&Jw, sigma_rot, sigma_pos);
     Eigen::Map<Eigen::Matrix<double, 12, 12, Eigen::RowMajor>> I(info);
     I.noalias() = Jw.transpose() * Jw;
     return clear_error(err);
@@ -546,10 +574,10 @@ axyb_status axyb_plan_tool_std(const axyb_robot_model *model, const axyb_transfo
     for (int k = 0; k < 144; ++k)
         if (!std::isfinite(cov[k]))
             return set_error(err, AXYB_EINPUT, -1, "%s: covariance entry %d is not finite", fn, k);
-    Design d;
+    Design12 d;
     design_bt(*model, pose_from(*base), pose_from(*tool), nullptr, 0, workspace, count, 1, 1, &d);
-    const MatX C = RowMap12(cov);
-    tool_std(d, C, std_max, std_rms);
+    const Mat12 C = RowMap12(cov);
+    tool_std<12>(d, C, std_max, std_rms);
     return clear_error(err);
 }
 
@@ -596,12 +624,11 @@ axyb_status axyb_plan_next(const axyb_robot_model *model, const axyb_transform *
         if (lc.info() != Eigen::Success)
             return set_error(err, AXYB_EINPUT, -1, "%s: the covariance is not positive definite",
                              fn);
-        Design d;
+        Design12 d;
         design_bt(*model, pose_from(*base), pose_from(*tool), candidates, count, workspace, wcount,
                   sigma_rot, sigma_pos, &d);
-        Scorer sc{&d, o.criterion, MatX(0.5 * (C0 + C0.transpose())), MatX()};
-        if (o.criterion == AXYB_PLAN_I_OPTIMAL)
-            sc.D = sc.C * d.M * sc.C;
+        Scorer<12> sc{&d, o.criterion, Mat12(), Mat12()};
+        sc.set_cov(C0);
         double bg = -HUGE_VAL;
         std::size_t bi = 0;
         for (std::size_t i = 0; i < count; ++i) {
@@ -614,12 +641,12 @@ axyb_status axyb_plan_next(const axyb_robot_model *model, const axyb_transform *
         *best = bi;
         if (std_max_after != nullptr || std_rms_after != nullptr) {
             // Woodbury: C' = C - U^T (I6 + S)^-1 U with U = Jw C.
-            const Mat6X &J = d.Jw[bi];
-            const Mat6X U = J * sc.C;
+            const Mat6x12 &J = d.Jw[bi];
+            const Mat6x12 U = J * sc.C;
             Mat6 S = U * J.transpose();
             S.diagonal().array() += 1.0;
-            const MatX Cn = sc.C - U.transpose() * Eigen::LLT<Mat6>(S).solve(U);
-            tool_std(d, Cn, std_max_after, std_rms_after);
+            const Mat12 Cn = sc.C - U.transpose() * Eigen::LLT<Mat6>(S).solve(U);
+            tool_std<12>(d, Cn, std_max_after, std_rms_after);
         }
         return clear_error(err);
     } catch (const std::bad_alloc &) {
