@@ -69,12 +69,63 @@ std::vector<double> visible(const study_cell &c, study_rng *r, size_t n, double 
     return out;
 }
 
+// The 12x12 inverse by Gauss-Jordan with partial pivoting (the bench's own, not the library's).
+void invert12(const double *N, double *C)
+{
+    double A[12][24];
+    for (int i = 0; i < 12; ++i)
+        for (int j = 0; j < 24; ++j)
+            A[i][j] = j < 12 ? N[12 * i + j] : (j - 12 == i);
+    for (int k = 0; k < 12; ++k) {
+        int piv = k;
+        for (int i = k + 1; i < 12; ++i)
+            if (std::fabs(A[i][k]) > std::fabs(A[piv][k]))
+                piv = i;
+        for (int j = 0; j < 24; ++j)
+            std::swap(A[k][j], A[piv][j]);
+        const double p = A[k][k];
+        for (int j = 0; j < 24; ++j)
+            A[k][j] /= p;
+        for (int i = 0; i < 12; ++i)
+            if (i != k) {
+                const double f = A[i][k];
+                for (int j = 0; j < 24; ++j)
+                    A[i][j] -= f * A[k][j];
+            }
+    }
+    for (int i = 0; i < 12; ++i)
+        for (int j = 0; j < 12; ++j)
+            C[12 * i + j] = 0.5 * (A[i][12 + j] + A[j][12 + i]);
+}
+
+struct Setup;
+double predicted_rms(const Setup &s, const std::vector<size_t> &idx, double sr, double sp);
+
 struct Setup {
     study_cell c;
     study_noise noise;
     std::vector<double> pool, val;
     bool kin;
 };
+
+// The predicted RMS tool-point std over the validation configurations of a BASE/TOOL
+// calibration at idx (plan.h's figure, what the guidance reports).
+double predicted_rms(const Setup &s, const std::vector<size_t> &idx, double sr, double sp)
+{
+    double N[144] = {0}, I[144], C[144];
+    axyb_error e;
+    for (size_t i : idx) {
+        axyb_plan_pair_information(&s.c.nominal, &s.c.base, &s.c.tool, &s.pool[6 * i], sr, sp, I,
+                                   &e);
+        for (int k = 0; k < 144; ++k)
+            N[k] += I[k];
+    }
+    invert12(N, C);
+    double mx = 0, rms = 0;
+    axyb_plan_tool_std(&s.c.nominal, &s.c.base, &s.c.tool, C, s.val.data(), s.val.size() / 6, &mx,
+                       &rms, &e);
+    return rms;
+}
 
 // One calibration at the configurations idx; the mean validation position error, NaN on failure.
 double trial_error(const Setup &s, const std::vector<size_t> &idx, study_rng *r)
@@ -136,7 +187,8 @@ double trial_error(const Setup &s, const std::vector<size_t> &idx, study_rng *r)
 }
 
 struct Compare {
-    double planned, random, guess; // medians
+    double planned, random, guess;    // medians
+    double pred_planned, pred_random; // predicted RMS std (BASE/TOOL only), median
     int fail_p, fail_r, fail_g;
 };
 
@@ -163,7 +215,8 @@ bool compare(const Setup &s, size_t n, const axyb_plan_options &o, int trials, s
         std::printf("  N = %zu: plan at the guess failed: %s\n", n, e.message);
         return false;
     }
-    std::vector<double> ep, er, eg;
+    std::vector<double> ep, er, eg, pr;
+    const double sr = o.sigma_rot, sp = o.sigma_pos;
     out->fail_p = out->fail_r = out->fail_g = 0;
     std::vector<size_t> all(count);
     for (size_t i = 0; i < count; ++i)
@@ -178,18 +231,24 @@ bool compare(const Setup &s, size_t n, const axyb_plan_options &o, int trials, s
             const size_t j = i + (size_t)study_rng_uniform(r, 0, double(count - i));
             std::swap(all[i], all[std::min(j, count - 1)]);
         }
-        v = trial_error(s, std::vector<size_t>(all.begin(), all.begin() + (long)n), r);
+        const std::vector<size_t> rnd(all.begin(), all.begin() + (long)n);
+        if (!s.kin)
+            pr.push_back(predicted_rms(s, rnd, sr, sp));
+        v = trial_error(s, rnd, r);
         std::isfinite(v) ? er.push_back(v) : (void)++out->fail_r;
     }
     out->planned = median(ep);
     out->random = median(er);
     out->guess = median(eg);
+    out->pred_planned = s.kin ? NAN : predicted_rms(s, planned, sr, sp);
+    out->pred_random = median(pr);
     return true;
 }
 
 void usage(FILE *f)
 {
-    std::fprintf(f, "usage: bench_plan [--trials N] [--seed S] [--quick]\n"
+    std::fprintf(f, "usage: bench_plan [--trials N] [--seed S] [--quick] [--only bt|kin|time]\n"
+                    "                  [--exchange PASSES]\n"
                     "  Issue-12 setup (PUMA 560, eq. (41) BASE/TOOL, 2000 candidates within a\n"
                     "  50 deg visibility cone, Table II noise level 1): median validation error\n"
                     "  of planned vs random poses for N = 6, 12, 20, 24 with and without the\n"
@@ -201,13 +260,18 @@ void usage(FILE *f)
 
 int main(int argc, char **argv)
 {
-    int trials = 100;
+    int trials = 100, exchange = -1;
     unsigned long long seed = 1;
+    const char *only = "";
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--trials") && i + 1 < argc) {
             trials = std::atoi(argv[++i]);
         } else if (!std::strcmp(argv[i], "--seed") && i + 1 < argc) {
             seed = std::strtoull(argv[++i], nullptr, 10);
+        } else if (!std::strcmp(argv[i], "--only") && i + 1 < argc) {
+            only = argv[++i];
+        } else if (!std::strcmp(argv[i], "--exchange") && i + 1 < argc) {
+            exchange = std::atoi(argv[++i]);
         } else if (!std::strcmp(argv[i], "--quick")) {
             trials = 20;
         } else if (!std::strcmp(argv[i], "--help")) {
@@ -227,6 +291,8 @@ int main(int argc, char **argv)
     char err[256];
     const double cone = 50 * kDeg;
     for (int kin = 0; kin < 2; ++kin) {
+        if (*only && std::strcmp(only, kin ? "kin" : "bt") != 0)
+            continue;
         Setup s;
         if (study_cell_init(&s.c, nullptr, &r, err, sizeof err) != 0) {
             std::fprintf(stderr, "bench_plan: %s\n", err);
@@ -244,8 +310,8 @@ int main(int argc, char **argv)
                     kin ? "kinematic calibration (issue-14 robot errors, plan --kinematics)"
                         : "BASE/TOOL (axyb_solve auto)",
                     tr, STUDY_VALIDATION_POSES);
-        std::printf("  %-4s %-4s %10s %10s %8s %12s %8s %s\n", "N", "crit", "planned", "random",
-                    "ratio", "plan@guess", "ratio", "failures p/r/g");
+        std::printf("  %-4s %-4s %10s %10s %8s %12s %8s %15s %s\n", "N", "crit", "planned",
+                    "random", "ratio", "plan@guess", "ratio", "predicted p/r", "failures p/r/g");
         const size_t ns[4] = {6, 12, 20, 24};
         for (size_t n : ns) {
             for (int crit = 0; crit < 2; ++crit) {
@@ -253,19 +319,24 @@ int main(int argc, char **argv)
                 axyb_plan_options_default(&o);
                 o.criterion = (axyb_plan_criterion)crit;
                 o.kinematics = kin;
+                if (exchange >= 0)
+                    o.exchange_passes = exchange;
                 o.sigma_rot = s.noise.rot_deg * kDeg / std::sqrt(3.0);
                 o.sigma_pos = s.noise.pos_mm / std::sqrt(3.0);
                 Compare cmp;
                 if (!compare(s, n, o, tr, &r, &cmp))
                     continue;
-                std::printf("  %-4zu %-4s %10.4f %10.4f %8.3f %12.4f %8.3f %d/%d/%d\n", n,
-                            crit ? "I" : "D", cmp.planned, cmp.random, cmp.planned / cmp.random,
-                            cmp.guess, cmp.guess / cmp.random, cmp.fail_p, cmp.fail_r, cmp.fail_g);
+                std::printf("  %-4zu %-4s %10.4f %10.4f %8.3f %12.4f %8.3f %7.4f/%7.4f %d/%d/%d\n",
+                            n, crit ? "I" : "D", cmp.planned, cmp.random, cmp.planned / cmp.random,
+                            cmp.guess, cmp.guess / cmp.random, cmp.pred_planned, cmp.pred_random,
+                            cmp.fail_p, cmp.fail_r, cmp.fail_g);
                 std::fflush(stdout);
             }
         }
     }
 
+    if (*only && std::strcmp(only, "time") != 0)
+        return 0;
     // Planning time, N = 12 from 5000 candidates.
     {
         study_cell c;
@@ -304,26 +375,8 @@ int main(int argc, char **argv)
             for (int k = 0; k < 144; ++k)
                 N[k] += I[k];
         }
-        // The covariance by Gauss-Jordan (12x12, well conditioned here).
-        double A[12][24];
-        for (int i = 0; i < 12; ++i)
-            for (int j = 0; j < 24; ++j)
-                A[i][j] = j < 12 ? N[12 * i + j] : (j - 12 == i);
-        for (int k = 0; k < 12; ++k) {
-            const double p = A[k][k];
-            for (int j = 0; j < 24; ++j)
-                A[k][j] /= p;
-            for (int i = 0; i < 12; ++i)
-                if (i != k) {
-                    const double f = A[i][k];
-                    for (int j = 0; j < 24; ++j)
-                        A[i][j] -= f * A[k][j];
-                }
-        }
         double C[144];
-        for (int i = 0; i < 12; ++i)
-            for (int j = 0; j < 12; ++j)
-                C[12 * i + j] = 0.5 * (A[i][12 + j] + A[j][12 + i]);
+        invert12(N, C);
         for (int crit = 0; crit < 2; ++crit) {
             axyb_plan_options o;
             axyb_plan_options_default(&o);

@@ -355,6 +355,11 @@ axyb_status select_core(const Design<P> &d, std::size_t count, std::size_t n,
                         double *std_rms, axyb_error *err)
 {
     const int p = d.p;
+    if (6 * n < (std::size_t)p)
+        return set_error(err, AXYB_EDEGENERATE, -1,
+                         "plan: n = %zu pairs give %zu residuals for %d parameters (TOOL, BASE "
+                         "and the identifiable kinematic ones): at least %d pairs are needed",
+                         n, 6 * n, p, (p + 5) / 6);
     // The ridge: kRidge of the pool's mean information diagonal, per parameter (units differ).
     using MatP = typename Design<P>::MatP;
     using VecP = Eigen::Matrix<double, P, 1>;

@@ -367,6 +367,15 @@ void test_degenerate(void **state)
                      AXYB_EDEGENERATE);
     std::printf("two distinct: %s\n", e.message);
     assert_non_null(std::strstr(e.message, "fewer than 3"));
+    // With the kinematic parameters 4 pairs (24 residuals) cannot determine them.
+    axyb_plan_options ko;
+    axyb_plan_options_default(&ko);
+    ko.kinematics = 1;
+    assert_int_equal(axyb_plan_select(&c.model, &c.base, &c.tool, cand.data(), 30, 4, nullptr, 0,
+                                      &ko, chosen, nullptr, nullptr, &e),
+                     AXYB_EDEGENERATE);
+    std::printf("kinematics, 4 pairs: %s\n", e.message);
+    assert_non_null(std::strstr(e.message, "residuals for"));
     // n > count.
     assert_int_equal(axyb_plan_select(&c.model, &c.base, &c.tool, cand.data(), 5, 6, nullptr, 0,
                                       nullptr, chosen, nullptr, nullptr, &e),
