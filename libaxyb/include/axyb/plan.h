@@ -59,7 +59,9 @@ typedef struct axyb_plan_options {
     int exchange_passes;
     /* 2-opt passes on the visiting order (default 50; 0 = nearest neighbour only). */
     int order_passes;
-    uint64_t seed; /* axyb_plan_sample and tie-breaking; default 1 */
+    /* The seed of a sampled pool, for callers that draw one with axyb_plan_sample (default 1);
+     * the selection itself is deterministic (ties go to the lower index) and does not use it. */
+    uint64_t seed;
 } axyb_plan_options;
 
 void axyb_plan_options_default(axyb_plan_options *opt);
