@@ -1180,8 +1180,8 @@ axyb_status kin_solve(const axyb_robot_model *nominal, const axyb_kin_sample *sa
 // order.
 axyb_status kin_design(const axyb_robot_model &model, const Pose &base, const Pose &tool,
                        const double *pool, std::size_t count, const double *extra,
-                       std::size_t extra_count, double sigma_rot, double sigma_pos,
-                       KinDesign *out, axyb_error *err)
+                       std::size_t extra_count, double sigma_rot, double sigma_pos, KinDesign *out,
+                       axyb_error *err)
 {
     axyb_kin_options o;
     axyb_kin_options_default(&o);
