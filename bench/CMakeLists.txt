@@ -9,5 +9,7 @@ endforeach()
 add_subdirectory(models)
 # Kinematic calibration (issue 14).
 add_subdirectory(kinematics)
+# Calibration from continuous motion (issue 13).
+add_subdirectory(timesync)
 # Pose planning (issue 12).
 add_subdirectory(plan)

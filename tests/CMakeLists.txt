@@ -16,5 +16,7 @@ foreach(dir IN LISTS dirs)
 endforeach()
 # Kinematic calibration (issue 14).
 add_subdirectory(kinematics)
+# Calibration from continuous motion (issue 13): the time offset between the streams.
+add_subdirectory(timesync)
 # Pose planning (issue 12).
 add_subdirectory(plan)

@@ -8,6 +8,7 @@
 #include "axyb/fk.h"
 #include "axyb/version.h"
 #include "axyb/kinematics.h"
+#include "axyb/timesync.h"
 #include "axyb/plan.h"
 
 #endif
