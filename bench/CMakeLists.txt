@@ -11,3 +11,5 @@ add_subdirectory(models)
 add_subdirectory(kinematics)
 # Calibration from continuous motion (issue 13).
 add_subdirectory(timesync)
+# Pose planning (issue 12).
+add_subdirectory(plan)

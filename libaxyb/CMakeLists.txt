@@ -15,6 +15,8 @@ target_sources(axyb PRIVATE src/models.cpp)
 target_sources(axyb PRIVATE src/kinematics.cpp)
 # Calibration from continuous motion (issue 13): the time offset between the streams.
 target_sources(axyb PRIVATE src/timesync.cpp)
+# Pose planning (issue 12): optimal design on the Fisher information, for axyb-plan and axybd.
+target_sources(axyb PRIVATE src/plan.cpp)
 target_include_directories(axyb PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                 PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 # Eigen is header-only and private: installed consumers never need it.

@@ -18,3 +18,5 @@ endforeach()
 add_subdirectory(kinematics)
 # Calibration from continuous motion (issue 13): the time offset between the streams.
 add_subdirectory(timesync)
+# Pose planning (issue 12).
+add_subdirectory(plan)

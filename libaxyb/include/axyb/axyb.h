@@ -9,5 +9,6 @@
 #include "axyb/version.h"
 #include "axyb/kinematics.h"
 #include "axyb/timesync.h"
+#include "axyb/plan.h"
 
 #endif
