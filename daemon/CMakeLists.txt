@@ -10,6 +10,7 @@ add_library(axybd_core STATIC
   loop.c
   inputs.c
   policy.c
+  guidance.c
   publish.c
   commands.c
   lcmlink.c

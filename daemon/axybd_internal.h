@@ -10,6 +10,7 @@
 
 #include "axyb_auth.h"
 #include "config.h"
+#include "guidance.h"
 #include "inputs.h"
 #include "loop.h"
 #include "notify.h"
@@ -49,6 +50,8 @@ typedef struct axybd {
     station *st;
     store *store;
     policy *pol;
+    guidance *gd;
+    guidance_report gr; /* the last guidance published (status carries its figures) */
     notify *nt;
     loop *lp;
 
@@ -108,10 +111,15 @@ void daemon_drain_station(axybd *d);
 void daemon_on_tracker(void *user, const tracker_sample *s); /* inputs_callbacks */
 void daemon_on_joints(void *user, const joint_sample *s);
 
+/* Recomputes the guidance from the policy's result and publishes it (when [guidance] is on). */
+void daemon_guide(axybd *d);
+
 /* ---- publish.c */
 /* The policy's last run as axyb_calibration_t on [lcm] calibration_channel. */
 void publish_calibration(axybd *d);
 void publish_close(axybd *d); /* frees the message buffers */
+/* d->gr as axyb_guidance_t on [lcm] guidance_channel. */
+void publish_guidance(axybd *d);
 /* The status message, its log lines about bad input and floods, and the systemd STATUS. */
 void publish_status(axybd *d, int64_t now);
 

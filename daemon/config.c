@@ -21,6 +21,7 @@
 
 #include "axyb/solve.h"
 #include "axyb/formats.h"
+#include "guidance.h"
 
 #define MAX_LINE 200 /* inih's INI_MAX_LINE: the buffer our reader fills */
 #define MAX_SEEN 128
@@ -72,8 +73,8 @@ static int cmp_error(const void *a, const void *b)
     return (x->line > y->line) - (x->line < y->line);
 }
 
-static const char *const sections[] = {"lcm",     "tracker", "joints",   "robot",
-                                       "station", "solve",   "commands", "state"};
+static const char *const sections[] = {"lcm",   "tracker",  "joints", "robot",   "station",
+                                       "solve", "commands", "state",  "guidance"};
 
 static int section_is_known(const char *name)
 {
@@ -272,6 +273,8 @@ static void handle_key(parser *p, const char *s, const char *k, const char *v)
             parse_channel(p, k, v, c->calibration_channel);
         else if (strcmp(k, "status_channel") == 0)
             parse_channel(p, k, v, c->status_channel);
+        else if (strcmp(k, "guidance_channel") == 0)
+            parse_channel(p, k, v, c->guidance_channel);
         else if (strcmp(k, "batch_ms") == 0)
             parse_double(p, k, v, 0.0, 50.0, &c->batch_ms);
         else if (strcmp(k, "queue_capacity") == 0)
@@ -367,6 +370,21 @@ static void handle_key(parser *p, const char *s, const char *k, const char *v)
                               "directory: '%s' is a relative path (give an absolute one)", v);
             }
         } else
+            goto unknown;
+    } else if (strcmp(s, "guidance") == 0) {
+        if (strcmp(k, "enabled") == 0)
+            parse_bool(p, k, v, &c->guidance_enabled);
+        else if (strcmp(k, "candidates") == 0) {
+            if (parse_string(p, k, v, c->guidance_candidates, sizeof c->guidance_candidates, 1) ==
+                0)
+                c->guidance_candidates_line = p->line;
+        } else if (strcmp(k, "samples") == 0)
+            parse_int(p, k, v, 1, GUIDANCE_MAX_POOL, &c->guidance_samples);
+        else if (strcmp(k, "workspace_samples") == 0)
+            parse_int(p, k, v, 1, GUIDANCE_MAX_WORKSPACE, &c->guidance_workspace_samples);
+        else if (strcmp(k, "target_std_pos") == 0)
+            parse_double(p, k, v, 0.0, 1e6, &c->guidance_target_std_pos);
+        else
             goto unknown;
     }
     return;
@@ -497,6 +515,11 @@ void config_default(config *cfg)
     cfg->commands_enabled = 0;
     strcpy(cfg->command_channel, "AXYB_COMMAND");
     strcpy(cfg->state_directory, "/var/lib/axyb");
+    cfg->guidance_enabled = 1; /* the daemon always has the robot model (B_i = FK(q_i)) */
+    strcpy(cfg->guidance_channel, "AXYB_GUIDANCE");
+    cfg->guidance_samples = 500;
+    cfg->guidance_workspace_samples = 100;
+    cfg->guidance_target_std_pos = 0.0;
 }
 
 int config_parse(const char *text, size_t len, config *cfg, config_errors *errs)
@@ -675,6 +698,25 @@ int config_load(const char *path, config *cfg, config_errors *errs)
     }
     if (load_keys(path, cfg, errs) != 0)
         rc = -1;
+    if (cfg->guidance_candidates[0] != '\0') {
+        /* Relative to the config's directory, like model_file; read here so that
+         * --check-config reports its errors (FILE:LINE) too. */
+        const char *slash = strrchr(path, '/');
+        if (cfg->guidance_candidates[0] == '/' || slash == NULL)
+            snprintf(cfg->guidance_candidates_path, sizeof cfg->guidance_candidates_path, "%s",
+                     cfg->guidance_candidates);
+        else
+            snprintf(cfg->guidance_candidates_path, sizeof cfg->guidance_candidates_path, "%.*s/%s",
+                     (int)(slash - path), path, cfg->guidance_candidates);
+        char gerr[sizeof errs->items[0].message];
+        double *q = NULL;
+        size_t n = 0;
+        if (cfg->model.joints > 0 &&
+            guidance_read_candidates(cfg->guidance_candidates_path, &cfg->model, &q, &n, gerr,
+                                     sizeof gerr) != 0)
+            error_add(errs, cfg->guidance_candidates_line, "candidates: %s", gerr);
+        free(q);
+    }
     /* $STATE_DIRECTORY (systemd's StateDirectory=) replaces [state] directory: the daemon
      * checks that one itself. */
     const char *env = getenv("STATE_DIRECTORY");

@@ -101,6 +101,16 @@ typedef struct config {
     /* [state] */
     char state_directory[CONFIG_STR];
     int state_directory_line;
+
+    /* [guidance] (guidance.h) */
+    int guidance_enabled;
+    char guidance_channel[64];            /* [lcm] guidance_channel */
+    char guidance_candidates[CONFIG_STR]; /* as written; empty = sample within the limits */
+    int guidance_candidates_line;
+    char guidance_candidates_path[2 * CONFIG_STR]; /* resolved against the config's directory */
+    int guidance_samples;           /* pool drawn within the limits without candidates */
+    int guidance_workspace_samples; /* configurations the predicted std is taken over */
+    double guidance_target_std_pos; /* length unit; 0 = none */
 } config;
 
 /* The defaults (the values daemon/axybd.conf documents). */

@@ -118,6 +118,20 @@ void daemon_solve(axybd *d, int force_publish)
         snprintf(d->last_error, sizeof d->last_error, "%s", msg);
         publish_calibration(d);
     }
+    daemon_guide(d);
+}
+
+void daemon_guide(axybd *d)
+{
+    if (d->gd == NULL || !guidance_enabled(d->gd))
+        return;
+    policy_result r;
+    policy_get_result(d->pol, &r);
+    int64_t t0 = loop_mono_us();
+    guidance_update(d->gd, &r, d->store, &d->gr);
+    double ms = (loop_mono_us() - t0) / 1e3;
+    publish_guidance(d);
+    daemon_log("guidance (%.1f ms): %s", ms, d->gr.text);
 }
 
 /* ---- samples and stations ------------------------------------------------------------ */
@@ -301,16 +315,23 @@ int daemon_run(const char *config_path)
         daemon_log("%s", err);
     d->lp = loop_create(err, sizeof err);
     d->pol = policy_create();
+    d->gd = guidance_create();
     station_params sp;
     daemon_station_params(&d->cfg, &sp);
     d->st = station_create(&sp);
     reload_state_dir(d);
     d->store = store_create(d->state_dir, d->cfg.max_pairs);
-    if (d->nt == NULL || d->lp == NULL || d->pol == NULL || d->st == NULL || d->store == NULL) {
+    if (d->nt == NULL || d->lp == NULL || d->pol == NULL || d->st == NULL || d->store == NULL ||
+        d->gd == NULL) {
         daemon_log("setup failed: %s", d->lp == NULL ? err : "out of memory");
         goto out;
     }
     if (policy_configure(d->pol, &d->cfg, err, sizeof err) != 0) {
+        daemon_log("%s: %s", config_path, err);
+        rc = 2;
+        goto out;
+    }
+    if (guidance_configure(d->gd, &d->cfg, err, sizeof err) != 0) {
         daemon_log("%s: %s", config_path, err);
         rc = 2;
         goto out;
@@ -342,6 +363,8 @@ int daemon_run(const char *config_path)
         daemon_solve(d, 0); /* a restart republishes what the kept pairs give */
     else if (policy_calibrated(d->pol))
         publish_calibration(d);
+    if (store_count(d->store) == 0)
+        daemon_guide(d); /* what to do first */
     run_loop(d);
     rc = d->exit_code;
     notify_send(d->nt, "STOPPING=1");
@@ -351,6 +374,7 @@ out:
     store_destroy(d->store);
     station_destroy(d->st);
     policy_destroy(d->pol);
+    guidance_destroy(d->gd);
     loop_destroy(d->lp);
     notify_close(d->nt);
     publish_close(d);

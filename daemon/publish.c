@@ -7,6 +7,7 @@
 #include "axyb/transform.h"
 #include "axyb_calibration_t.h"
 #include "axyb_daemon_status_t.h"
+#include "axyb_guidance_t.h"
 #include "axybd_internal.h"
 
 static void pose_of(const axyb_transform *t, axyb_pose_t *out)
@@ -128,6 +129,36 @@ void publish_close(axybd *d)
     d->msg_cap = 0;
 }
 
+void publish_guidance(axybd *d)
+{
+    const guidance_report *g = &d->gr;
+    axyb_guidance_t m;
+    memset(&m, 0, sizeof m);
+    m.utime = loop_real_us();
+    m.pairs = g->pairs;
+    m.predicted_std_max = g->std_max;
+    m.predicted_std_rms = g->std_rms;
+    m.target_std_pos = g->target;
+    m.target_met = g->target_met != 0;
+    m.stations_needed = g->stations_needed;
+    m.num_joints = (int16_t)g->num_joints;
+    double none[1] = {0};
+    m.next_joints = g->num_joints > 0 ? (double *)g->next : none;
+    m.next_expected_std_max = g->next_std_max;
+    m.next_expected_std_rms = g->next_std_rms;
+    m.text = (char *)g->text;
+    if (axyb_guidance_t_publish(d->lcm, d->cfg.guidance_channel, &m) != 0 && !d->replay)
+        daemon_set_error(d, "%s: publish failed", d->cfg.guidance_channel);
+}
+
+/* With [guidance] target_std_pos set, a calibration counts only once its predicted tool-point
+ * error meets the target. */
+static int target_pending(const axybd *d)
+{
+    return d->gd != NULL && guidance_enabled(d->gd) && d->cfg.guidance_target_std_pos > 0 &&
+           !(d->gr.valid && d->gr.target_met);
+}
+
 static const char *state_name(axybd *d, const station_stats *ss, int64_t now)
 {
     if (d->save_failed || d->lcm_errors >= LCM_ERROR_LIMIT)
@@ -136,7 +167,7 @@ static const char *state_name(axybd *d, const station_stats *ss, int64_t now)
                 (d->tracker_last_mono && now - d->tracker_last_mono < 2000000);
     if (fresh && strcmp(ss->phase, "settling") == 0)
         return "station";
-    if (policy_calibrated(d->pol))
+    if (policy_calibrated(d->pol) && !target_pending(d))
         return "calibrated";
     return fresh ? "collecting" : "waiting";
 }
@@ -191,6 +222,17 @@ void publish_status(axybd *d, int64_t now)
     char last[512];
     snprintf(last, sizeof last, "%s", d->last_error[0] ? d->last_error : ic.last_error);
     m.last_error = last;
+    /* Guidance: the figures of the last report; "need ~K more stations" while the target waits
+     * (in last_error when nothing else is there). */
+    m.stations_needed = -1;
+    if (d->gr.valid) {
+        m.predicted_std_max = d->gr.std_max;
+        m.predicted_std_rms = d->gr.std_rms;
+        m.stations_needed = d->gr.stations_needed;
+    }
+    m.target_std_pos = d->cfg.guidance_target_std_pos;
+    if (last[0] == '\0' && target_pending(d) && d->gr.valid)
+        snprintf(last, sizeof last, "%s", d->gr.text);
     if (axyb_daemon_status_t_publish(d->lcm, d->cfg.status_channel, &m) != 0 && !d->replay)
         daemon_log("%s: publish failed", d->cfg.status_channel);
     d->tracker_count = d->joints_count = 0;

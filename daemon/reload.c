@@ -108,12 +108,17 @@ void reload_apply(axybd *d)
     } else {
         char err[512];
         policy *np = policy_create();
-        if (np == NULL || policy_configure(np, nc, err, sizeof err) != 0) {
-            daemon_set_error(d, "reload: %s", np ? err : "out of memory");
+        guidance *ng = guidance_create();
+        if (np == NULL || ng == NULL || policy_configure(np, nc, err, sizeof err) != 0 ||
+            guidance_configure(ng, nc, err, sizeof err) != 0) {
+            daemon_set_error(d, "reload: %s", np && ng ? err : "out of memory");
             policy_destroy(np);
+            guidance_destroy(ng);
         } else {
             policy_destroy(d->pol);
             d->pol = np;
+            guidance_destroy(d->gd);
+            d->gd = ng;
             if (strcmp(nc->state_directory, d->cfg.state_directory) != 0 &&
                 getenv("STATE_DIRECTORY") == NULL)
                 daemon_log("reload: [state] directory change takes effect at the next start");

@@ -12,6 +12,9 @@ axyb_add_test(NAME daemon_auth SOURCES test_auth.c LIBS axyb_auth LABELS daemon 
 # [robot] model options: a URDF model_file with base_link/tip_link, length_unit.
 axyb_add_test(NAME daemon_config_model SOURCES test_config_model.c LIBS axybd_core m
               LABELS daemon TIMEOUT 30)
+# [guidance]: keys, the candidates file's FILE:LINE errors, the predicted std against solve.h's.
+axyb_add_test(NAME daemon_guidance SOURCES test_guidance.c LIBS axybd_core m LABELS daemon
+              TIMEOUT 60)
 
 # The real binary over real LCM; each test has its own udpm port (78xx).
 add_library(axybd_harness STATIC harness.c)

@@ -94,3 +94,9 @@ if(EXISTS ${data}/clean.lcm AND EXISTS ${data}/dropouts.truth.json)
   set_tests_properties(replay_wrong_truth PROPERTIES LABELS "replay" TIMEOUT 40
                        PASS_REGULAR_EXPRESSION "tool_in_flange  vs truth: [^\n]* WRONG")
 endif()
+
+# Issue 12's live guidance: AXYB_GUIDANCE decoded after each pair, the predicted std falling,
+# suggestions within the model's limits, and the target gating "calibrated".
+axyb_add_test(NAME system_guidance SOURCES test_guidance.c syshelp.c
+              LIBS axyb_simcell axyb_formats axyb_lcmtypes LABELS system TIMEOUT 90)
+add_dependencies(system_guidance axybd axyb-sim-cell)

@@ -1,5 +1,6 @@
 /* axyb-watch: follows axybd's calibration on LCM and prints, for each one published, how far
- * TOOL and BASE are from a known truth (the simulated cell's). The README's demo uses it to show
+ * TOOL and BASE are from a known truth (the simulated cell's), and axybd's guidance (the
+ * predicted tool-point error, the target, the next station). The README's demo uses it to show
  * the calibration converging; its exit status says whether it did. */
 #include <errno.h>
 #include <getopt.h>
@@ -18,6 +19,7 @@
 #include "axyb/version.h"
 #include "axyb_calibration_t.h"
 #include "axyb_daemon_status_t.h"
+#include "axyb_guidance_t.h"
 #include "simcell.h"
 
 #define RAD2DEG (180.0 / M_PI)
@@ -32,6 +34,8 @@ typedef struct watch {
     int done;
     int status_pairs, status_rejected; /* last status printed */
     char status_state[32];
+    int status_needed;
+    double status_std;
 } watch;
 
 static void usage(FILE *f)
@@ -40,7 +44,9 @@ static void usage(FILE *f)
             "Usage: axyb-watch [OPTION...]\n"
             "Prints each calibration axybd publishes (AXYB_CALIBRATION) against a known truth:\n"
             "position (mm) and rotation (deg) errors of TOOL (tool_in_flange) and BASE\n"
-            "(base_in_world), the pair count and the residual RMS; and axybd's status changes.\n"
+            "(base_in_world), the pair count and the residual RMS; axybd's guidance\n"
+            "(AXYB_GUIDANCE: predicted tool-point error, target, stations still needed, the\n"
+            "next suggested joints); and axybd's status changes.\n"
             "\n"
             "  --truth FILE          the truth, a calibration.json-shaped file (default: the\n"
             "                        default truth of axyb-sim-cell, eq. (41) of the paper)\n"
@@ -109,14 +115,34 @@ static void on_status(const lcm_recv_buf_t *rb, const char *ch, const axyb_daemo
     (void)ch;
     watch *w = user;
     if (m->pairs == w->status_pairs && m->stations_rejected == w->status_rejected &&
-        strcmp(m->state, w->status_state) == 0)
+        strcmp(m->state, w->status_state) == 0 && m->stations_needed == w->status_needed &&
+        m->predicted_std_max == w->status_std)
         return;
     w->status_pairs = m->pairs;
     w->status_rejected = m->stations_rejected;
+    w->status_needed = m->stations_needed;
+    w->status_std = m->predicted_std_max;
     snprintf(w->status_state, sizeof w->status_state, "%s", m->state);
-    printf("status: %s, %d pairs, %d stations rejected%s%s\n", m->state, m->pairs,
+    char pred[160] = "";
+    if (m->predicted_std_max > 0 || m->target_std_pos > 0)
+        snprintf(pred, sizeof pred, ", predicted %.4g mm max (%.4g RMS), target %.4g, %d needed",
+                 m->predicted_std_max, m->predicted_std_rms, m->target_std_pos, m->stations_needed);
+    printf("status: %s, %d pairs, %d stations rejected%s%s%s\n", m->state, m->pairs,
            m->stations_rejected, m->stations_rejected ? ", last: " : "",
-           m->stations_rejected ? m->last_rejection : "");
+           m->stations_rejected ? m->last_rejection : "", pred);
+    fflush(stdout);
+}
+
+static void on_guidance(const lcm_recv_buf_t *rb, const char *ch, const axyb_guidance_t *m,
+                        void *user)
+{
+    (void)rb;
+    (void)ch;
+    (void)user;
+    printf("guidance: %d pairs, predicted %.4g mm max (%.4g RMS)%s%s: %s\n", m->pairs,
+           m->predicted_std_max, m->predicted_std_rms,
+           m->target_std_pos > 0 ? (m->target_met ? ", target met" : ", target not met") : "",
+           m->num_joints > 0 ? ", next joints suggested" : "", m->text);
     fflush(stdout);
 }
 
@@ -151,7 +177,7 @@ int main(int argc, char **argv)
         {"timeout", required_argument, 0, 'T'}, {"tol-pos", required_argument, 0, 'p'},
         {"tol-rot", required_argument, 0, 'r'}, {"lcm-url", required_argument, 0, 'u'},
         {"help", no_argument, 0, 'h'},          {0, 0, 0, 0}};
-    watch w = {.tol_pos = 0.1, .tol_rot_deg = 0.01, .status_pairs = -1};
+    watch w = {.tol_pos = 0.1, .tol_rot_deg = 0.01, .status_pairs = -1, .status_needed = -2};
     const char *truth = NULL, *url = NULL;
     double timeout = 120, pairs = 0;
     int c, idx;
@@ -217,6 +243,8 @@ int main(int argc, char **argv)
         axyb_calibration_t_subscribe(lcm, "AXYB_CALIBRATION", on_calibration, &w);
     axyb_daemon_status_t_subscription_t *ss =
         axyb_daemon_status_t_subscribe(lcm, "AXYB_STATUS", on_status, &w);
+    axyb_guidance_t_subscription_t *sg =
+        axyb_guidance_t_subscribe(lcm, "AXYB_GUIDANCE", on_guidance, &w);
     printf("axyb-watch: errors of each published calibration against the truth "
            "(tolerance %g mm, %g deg)\n",
            w.tol_pos, w.tol_rot_deg);
@@ -236,6 +264,7 @@ int main(int argc, char **argv)
     }
     axyb_calibration_t_unsubscribe(lcm, sc);
     axyb_daemon_status_t_unsubscribe(lcm, ss);
+    axyb_guidance_t_unsubscribe(lcm, sg);
     lcm_destroy(lcm);
     close(sigfd);
     if (w.calibrations == 0) {
