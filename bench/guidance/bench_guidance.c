@@ -116,6 +116,14 @@ static void station_at(const cell *c, const double *q, station_pair *sp)
     sp->error_rms = -1;
 }
 
+/* This thread's CPU time: on the shared machine the wall clock also counts other processes. */
+static double cpu_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
+}
+
 static int cmp_double(const void *a, const void *b)
 {
     double x = *(const double *)a, y = *(const double *)b;
@@ -155,7 +163,7 @@ static void bench_cost(const char *model, int pool)
     double *q = malloc(M * (size_t)c.model.joints * sizeof *q);
     axyb_error e;
     axyb_plan_sample(&c.model, 77, M, q, &e);
-    double t_guide[M * REPS], t_solve[M * REPS];
+    double t_guide[M * REPS], t_solve[M * REPS], c_guide[M * REPS];
     int n = 0;
     for (int rep = 0; rep < REPS; rep++) {
         store *st = store_create("/nonexistent-bench-guidance", 1000);
@@ -166,14 +174,15 @@ static void bench_cost(const char *model, int pool)
             char msg[512];
             double t0 = now_ms();
             policy_run(pol, st, msg, sizeof msg);
-            double t1 = now_ms();
+            double t1 = now_ms(), c1 = cpu_ms();
             policy_result r;
             policy_get_result(pol, &r);
             guidance_report gr;
             guidance_update(g, &r, st, &gr);
-            double t2 = now_ms();
+            double t2 = now_ms(), c2 = cpu_ms();
             if (k >= 2) {
                 t_solve[n] = t1 - t0;
+                c_guide[n] = c2 - c1;
                 t_guide[n++] = t2 - t1;
             }
         }
@@ -181,10 +190,13 @@ static void bench_cost(const char *model, int pool)
     }
     qsort(t_guide, (size_t)n, sizeof *t_guide, cmp_double);
     qsort(t_solve, (size_t)n, sizeof *t_solve, cmp_double);
-    printf("cost  %-8s pool %5d, workspace %d: guidance_update median %.3f ms, max %.3f ms "
-           "(solve: median %.3f ms, max %.3f ms), m = 3..%d, %d runs\n",
-           model, pool, cfg->guidance_workspace_samples, t_guide[n / 2], t_guide[n - 1],
-           t_solve[n / 2], t_solve[n - 1], M, REPS);
+    qsort(c_guide, (size_t)n, sizeof *c_guide, cmp_double);
+    printf("cost  %-8s pool %5d, workspace %d: guidance_update CPU median %.3f ms, p90 %.3f, max "
+           "%.3f; wall median %.3f ms, p90 %.3f, max %.3f (the solve: wall median %.3f ms); "
+           "m = 3..%d, %d runs\n",
+           model, pool, cfg->guidance_workspace_samples, c_guide[n / 2], c_guide[n * 9 / 10],
+           c_guide[n - 1], t_guide[n / 2], t_guide[n * 9 / 10], t_guide[n - 1], t_solve[n / 2], M,
+           REPS);
     free(q);
     policy_destroy(pol);
     guidance_destroy(g);

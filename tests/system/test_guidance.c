@@ -205,14 +205,19 @@ static void test_guidance(void **state)
     sys_tmpdir("guidance", dir, sizeof dir);
     snprintf(model, sizeof model, "%s/puma-limits.ini", dir);
     write_model(model);
-    /* The target sits between the predicted error of the first solves and that of all
+    /* The noise is given (what a pair's averaging makes of the cell's Table II level 1: about
+     * 0.1 / sqrt(3) mm and 0.01 / sqrt(3) deg per sample over ~120 samples), so the information
+     * only grows and the predicted std must fall at every pair (with the noise estimated it may
+     * rise when a pair raises the estimate; the unit test and bench/guidance cover that case).
+     * The target sits between the predicted error of the first solves and that of all
      * STATIONS pairs (figures printed below; a target the run never reaches, or one met at the
      * first solve, would test nothing and fails the checks that follow). */
-    const double target = 0.004;
+    const double target = 0.0115;
     char extra[1200];
     snprintf(extra, sizeof extra,
              "[robot]\nmodel_file = %s\n\n[station]\nsettle_time = 0.6\n\n[solve]\nmethod = "
-             "auto\n\n[guidance]\nsamples = 400\nworkspace_samples = 100\ntarget_std_pos = %g\n",
+             "auto\nsigma_pos = 0.006\nsigma_rot_deg = 0.0006\n\n[guidance]\nsamples = "
+             "400\nworkspace_samples = 100\ntarget_std_pos = %g\n",
              model, target);
     sys_listener l;
     run_cell(dir, extra, &tl, &l);
@@ -244,7 +249,7 @@ static void test_guidance(void **state)
                 assert_true(e->next_max > 0 && e->next_max <= e->std_max * 1.0000001);
             if (first_pred < 0)
                 first_pred = i;
-            else if (e->std_max > prev)
+            else if (e->std_max > prev * 1.01) /* 1 %: the linearisation point moves */
                 increases++;
             prev = e->std_max;
             last_pred = i;
@@ -274,7 +279,7 @@ static void test_guidance(void **state)
            f->std_max, f->pairs, z->std_max, z->pairs, increases, target);
     assert_true(z->pairs == STATIONS);
     assert_true(z->std_max < 0.7 * f->std_max); /* falls as pairs come in */
-    assert_true(increases <= 1); /* noise re-estimated at each solve: one blip allowed */
+    assert_int_equal(increases, 0);             /* the noise is given: information only grows */
     /* The target is crossed during the run, not before the first solve nor never. */
     assert_true(f->std_max > target);
     assert_true(z->std_max <= target);
