@@ -153,6 +153,8 @@ void reload_apply(axybd *d)
             restore_calibration(d, 0);
             if (store_count(d->store) > 0 && d->running)
                 daemon_solve(d, 0);
+            else if (d->running)
+                daemon_guide(d); /* the new [guidance] at once */
         }
     }
     notify_send(d->nt, "READY=1");
