@@ -9,5 +9,7 @@ endforeach()
 add_subdirectory(models)
 # Kinematic calibration (issue 14).
 add_subdirectory(kinematics)
+# Pose planning (issue 12).
+add_subdirectory(plan)
 # axybd's live guidance (issue 12).
 add_subdirectory(guidance)
