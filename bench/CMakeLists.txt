@@ -13,3 +13,5 @@ add_subdirectory(kinematics)
 add_subdirectory(timesync)
 # Pose planning (issue 12).
 add_subdirectory(plan)
+# axybd's live guidance (issue 12).
+add_subdirectory(guidance)

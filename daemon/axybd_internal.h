@@ -11,6 +11,7 @@
 #include "axyb_auth.h"
 #include "config.h"
 #include "continuous.h"
+#include "guidance.h"
 #include "inputs.h"
 #include "lcmrx.h"
 #include "loop.h"
@@ -52,6 +53,8 @@ typedef struct axybd {
     station *st;
     store *store;
     policy *pol;
+    guidance *gd;
+    guidance_report gr; /* the last guidance published (status carries its figures) */
     notify *nt;
     loop *lp;
     continuous *cont; /* [station] mode continuous or both, else NULL */
@@ -118,10 +121,15 @@ int daemon_continuous_setup(axybd *d);
 /* From the loop: starts a continuous solve when due, publishes one that has finished. */
 void daemon_continuous(axybd *d, int64_t now);
 
+/* Recomputes the guidance from the policy's result and publishes it (when [guidance] is on). */
+void daemon_guide(axybd *d);
+
 /* ---- publish.c */
 /* The policy's last run as axyb_calibration_t on [lcm] calibration_channel. */
 void publish_calibration(axybd *d);
 void publish_close(axybd *d); /* frees the message buffers */
+/* d->gr as axyb_guidance_t on [lcm] guidance_channel. */
+void publish_guidance(axybd *d);
 /* The status message, its log lines about bad input and floods, and the systemd STATUS. */
 void publish_status(axybd *d, int64_t now);
 

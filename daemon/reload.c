@@ -108,12 +108,17 @@ void reload_apply(axybd *d)
     } else {
         char err[512];
         policy *np = policy_create();
-        if (np == NULL || policy_configure(np, nc, err, sizeof err) != 0) {
-            daemon_set_error(d, "reload: %s", np ? err : "out of memory");
+        guidance *ng = guidance_create();
+        if (np == NULL || ng == NULL || policy_configure(np, nc, err, sizeof err) != 0 ||
+            guidance_configure(ng, nc, err, sizeof err) != 0) {
+            daemon_set_error(d, "reload: %s", np && ng ? err : "out of memory");
             policy_destroy(np);
+            guidance_destroy(ng);
         } else {
             policy_destroy(d->pol);
             d->pol = np;
+            guidance_destroy(d->gd);
+            d->gd = ng;
             if (strcmp(nc->state_directory, d->cfg.state_directory) != 0 &&
                 getenv("STATE_DIRECTORY") == NULL)
                 daemon_log("reload: [state] directory change takes effect at the next start");
@@ -149,6 +154,8 @@ void reload_apply(axybd *d)
             restore_calibration(d, 0);
             if (store_count(d->store) > 0 && d->running)
                 daemon_solve(d, 0);
+            else if (d->running)
+                daemon_guide(d); /* the new [guidance] at once */
         }
     }
     notify_send(d->nt, "READY=1");
