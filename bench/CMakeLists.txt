@@ -9,3 +9,5 @@ endforeach()
 add_subdirectory(models)
 # Kinematic calibration (issue 14).
 add_subdirectory(kinematics)
+# Drift watch (issue 12).
+add_subdirectory(drift)

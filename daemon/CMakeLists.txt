@@ -14,6 +14,7 @@ add_library(axybd_core STATIC
   commands.c
   lcmlink.c
   reload.c
+  drift.c
   daemon.c)
 target_include_directories(axybd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(axybd_core PUBLIC axyb axyb_formats axyb_lcmtypes axyb_auth axyb_drivers

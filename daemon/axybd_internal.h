@@ -1,6 +1,6 @@
 /* axybd — the daemon's shared state (struct axybd) and the functions its parts call across
- * files. Private to daemon.c, publish.c, commands.c, lcmlink.c and reload.c; the unit tests and
- * main.c use daemon.h and the modules' own headers. */
+ * files. Private to daemon.c, publish.c, commands.c, lcmlink.c, reload.c and drift.c; the unit
+ * tests and main.c use daemon.h and the modules' own headers. */
 #ifndef AXYBD_INTERNAL_H
 #define AXYBD_INTERNAL_H
 
@@ -10,6 +10,7 @@
 
 #include "axyb_auth.h"
 #include "config.h"
+#include "drift.h"
 #include "inputs.h"
 #include "loop.h"
 #include "notify.h"
@@ -84,6 +85,8 @@ typedef struct axybd {
     double *msg_res_pos, *msg_res_rot;
     int8_t *msg_outlier;
     size_t msg_cap;
+
+    drift_watch drift; /* drift.c */
 
     /* debug: SIGUSR1 stalls the loop this long when AXYBD_DEBUG_STALL_MS is set */
     long stall_ms;

@@ -133,6 +133,7 @@ void commands_on_message(const lcm_recv_buf_t *rbuf, const char *channel, void *
         }
         daemon_log("command: reset (%d pairs archived%s%s)", n, n ? " as " : "", path);
         store_clear(d->store);
+        drift_reset(d);
         daemon_save_pairs(d);
         break;
     }

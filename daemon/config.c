@@ -81,6 +81,8 @@ static int section_is_known(const char *name)
         if (strcmp(sections[i], name) == 0)
             return 1;
     }
+    if (strcmp(name, "drift") == 0) /* daemon/drift.h */
+        return 1;
     return 0;
 }
 
@@ -358,6 +360,15 @@ static void handle_key(parser *p, const char *s, const char *k, const char *v)
                 c->command_key_file_line = p->line;
         } else
             goto unknown;
+    } else if (strcmp(s, "drift") == 0) {
+        if (strcmp(k, "enabled") == 0)
+            parse_bool(p, k, v, &c->drift_enabled);
+        else if (strcmp(k, "alpha") == 0)
+            parse_double(p, k, v, 1e-12, 0.5, &c->drift_alpha);
+        else if (strcmp(k, "consecutive") == 0)
+            parse_int(p, k, v, 1, 100, &c->drift_consecutive);
+        else
+            goto unknown;
     } else if (strcmp(s, "state") == 0) {
         if (strcmp(k, "directory") == 0) {
             if (parse_string(p, k, v, c->state_directory, sizeof c->state_directory, 0) == 0) {
@@ -497,6 +508,9 @@ void config_default(config *cfg)
     cfg->commands_enabled = 0;
     strcpy(cfg->command_channel, "AXYB_COMMAND");
     strcpy(cfg->state_directory, "/var/lib/axyb");
+    cfg->drift_enabled = 1;
+    cfg->drift_alpha = 0.001;
+    cfg->drift_consecutive = 2;
 }
 
 int config_parse(const char *text, size_t len, config *cfg, config_errors *errs)

@@ -101,6 +101,11 @@ typedef struct config {
     /* [state] */
     char state_directory[CONFIG_STR];
     int state_directory_line;
+
+    /* [drift] (daemon/drift.h) */
+    int drift_enabled;
+    double drift_alpha;    /* false-alarm probability per station */
+    int drift_consecutive; /* failing stations in a row that raise the alarm */
 } config;
 
 /* The defaults (the values daemon/axybd.conf documents). */

@@ -80,7 +80,7 @@ void daemon_save_pairs(axybd *d)
 
 void daemon_save_calibration(axybd *d)
 {
-    char *json = policy_json(d->pol);
+    char *json = drift_json(d, policy_json(d->pol));
     if (json == NULL)
         return;
     char msg[512];
@@ -106,6 +106,7 @@ void daemon_solve(axybd *d, int force_publish)
     policy_outcome o = policy_run(d->pol, d->store, msg, sizeof msg);
     double ms = (loop_mono_us() - t0) / 1e3;
     if (o == POLICY_SOLVED) {
+        drift_on_solved(d);
         publish_calibration(d);
         daemon_log("%s (%.1f ms)", msg, ms);
         daemon_save_calibration(d);
@@ -138,6 +139,7 @@ void daemon_drain_station(axybd *d)
                    store_count(d->store), ev.by_command ? " (capture command)" : "",
                    p->tracker_samples, p->tracker_visible, p->joint_samples, p->spread_pos,
                    p->spread_rot * 180 / M_PI, dropped ? "; store full, oldest pair dropped" : "");
+        drift_after_pair(d);
         daemon_solve(d, 0);
         daemon_save_pairs(d);
     }

@@ -216,3 +216,13 @@ int policy_calibrated(const policy *p)
 {
     return p->calibrated;
 }
+
+void policy_forget(policy *p)
+{
+    memset(&p->good, 0, sizeof p->good);
+    p->good_m = 0;
+    p->calibrated = 0;
+    p->restored = 0;
+    p->outcome = POLICY_NOT_READY;
+    snprintf(p->diagnostics, sizeof p->diagnostics, "forgotten after a drift");
+}

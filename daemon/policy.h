@@ -48,5 +48,8 @@ char *policy_json(const policy *p);
 void policy_restore(policy *p, const axyb_transform *tool_in_flange,
                     const axyb_transform *base_in_world);
 int policy_calibrated(const policy *p);
+/* Forgets the good solve and a restored calibration (a drift made them wrong, drift.c): not
+ * calibrated until the next successful solve. */
+void policy_forget(policy *p);
 
 #endif

@@ -63,7 +63,8 @@ static void calibration_message(axybd *d, int64_t utime, axyb_calibration_t *out
     out->kinematic_joint = none_j;
     out->kinematic_nominal = out->kinematic_estimate = out->kinematic_std = none_d;
     out->kinematic_identified = none_o;
-    out->drift = (char *)"";
+    out->recalibration = d->drift.recalibration != 0;
+    out->drift = d->drift.recalibration ? d->drift.text : (char *)"";
     out->num_pairs = (int32_t)r.m;
     switch (r.status) {
     case AXYB_OK:
@@ -134,6 +135,8 @@ static const char *state_name(axybd *d, const station_stats *ss, int64_t now)
         return "error";
     int fresh = (d->joints_last_mono && now - d->joints_last_mono < 2000000) ||
                 (d->tracker_last_mono && now - d->tracker_last_mono < 2000000);
+    if (d->drift.active)
+        return "drift"; /* until the post-drift pairs give a calibration (drift.c) */
     if (fresh && strcmp(ss->phase, "settling") == 0)
         return "station";
     if (policy_calibrated(d->pol))
@@ -174,6 +177,8 @@ void publish_status(axybd *d, int64_t now)
     m.unauthenticated_messages = (int64_t)(ic.auth_unsigned + ic.auth_bad);
     m.refused_commands = (int64_t)d->refused_commands;
     m.excluded_pairs = store_excluded(d->store);
+    m.drift_failures = d->drift.failures;
+    m.drift_alarms = d->drift.alarms;
     /* A second publisher on an input channel: said once a second at most, and in last_error. */
     if (interleaved != d->logged_interleaved) {
         snprintf(d->last_error, sizeof d->last_error,

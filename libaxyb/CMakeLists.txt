@@ -13,6 +13,8 @@ add_library(axyb STATIC
 target_sources(axyb PRIVATE src/models.cpp)
 # Kinematic calibration (issue 14): the robot's geometry beside BASE and TOOL.
 target_sources(axyb PRIVATE src/kinematics.cpp)
+# Drift watch (issue 12): a station against a calibration's prediction, which side moved.
+target_sources(axyb PRIVATE src/drift.cpp)
 target_include_directories(axyb PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                 PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 # Eigen is header-only and private: installed consumers never need it.

@@ -101,6 +101,29 @@ static void test_defaults_and_shipped_file(void **state)
     assert_int_equal(shipped.commands_enabled, def.commands_enabled);
     assert_string_equal(shipped.state_directory, def.state_directory);
     assert_string_equal(shipped.lcm_url, "");
+    assert_int_equal(shipped.drift_enabled, def.drift_enabled);
+    assert_near(shipped.drift_alpha, def.drift_alpha, 0);
+    assert_int_equal(shipped.drift_consecutive, def.drift_consecutive);
+}
+
+/* [drift] (issue 12): the keys, their defaults and their errors with lines. */
+static void test_drift_keys(void **state)
+{
+    (void)state;
+    config def;
+    config_default(&def);
+    assert_int_equal(def.drift_enabled, 1);
+    assert_near(def.drift_alpha, 0.001, 0);
+    assert_int_equal(def.drift_consecutive, 2);
+    assert_int_equal(parse("[drift]\nenabled = false\nalpha = 0.05\nconsecutive = 3\n"), 0);
+    assert_int_equal(cfg.drift_enabled, 0);
+    assert_near(cfg.drift_alpha, 0.05, 0);
+    assert_int_equal(cfg.drift_consecutive, 3);
+    assert_int_equal(parse("[drift]\nalpha = 0\nconsecutive = 0\nlevel = 1\nenabled = 2\n"), -1);
+    expect_error(2, "out of range");
+    expect_error(3, "out of range");
+    expect_error(4, "unknown key 'level' in [drift]");
+    expect_error(5, "not a boolean");
 }
 
 static void test_all_keys(void **state)
@@ -400,6 +423,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_defaults_and_shipped_file),
+        cmocka_unit_test(test_drift_keys),
         cmocka_unit_test(test_batch_ms_range),
         cmocka_unit_test(test_flood_keys_and_url),
         cmocka_unit_test(test_all_keys),

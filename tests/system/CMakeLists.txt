@@ -34,6 +34,17 @@ foreach(s hijack_tracker hijack_joints signed)
   math(EXPR i "${i} + 1")
 endforeach()
 
+# Issue 12's drift watch (test_drift.c): a tracker bump names BASE, a tool bump TOOL; the
+# re-calibration converges to the moved truth.
+set(i 0)
+foreach(s base tool)
+  axyb_add_test(NAME system_drift_${s} SOURCES test_drift.c syshelp.c
+                LIBS axyb_simcell axyb_formats axyb_lcmtypes axybd_core LABELS system TIMEOUT 90)
+  target_compile_definitions(system_drift_${s} PRIVATE DRIFT_SCENARIO=${i})
+  add_dependencies(system_drift_${s} axybd axyb-sim-cell)
+  math(EXPR i "${i} + 1")
+endforeach()
+
 # system_record also records the session with lcm-logger; the decode tests read that log.
 set(session ${CMAKE_CURRENT_BINARY_DIR}/daemon-session.lcm)
 set_tests_properties(system_record PROPERTIES FIXTURES_SETUP daemon_session)

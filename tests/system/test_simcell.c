@@ -210,6 +210,83 @@ static void test_creep_and_hidden(void **state)
     simcell_destroy(c);
 }
 
+static double max_abs_diff(const double *a, const double *b, int n)
+{
+    double m = 0;
+    for (int i = 0; i < n; i++)
+        m = fmax(m, fabs(a[i] - b[i]));
+    return m;
+}
+
+static double tdist(const double a[3], const double b[3])
+{
+    return sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
+                (a[2] - b[2]) * (a[2] - b[2]));
+}
+
+/* D = Trans(x,y,z) Rz(rz) Ry(ry) Rx(rx), typed again here. */
+static void bump_of(const double v[6], axyb_transform *D)
+{
+    const double ex[3] = {1, 0, 0}, ey[3] = {0, 1, 0}, ez[3] = {0, 0, 1};
+    axyb_transform a, b, c, ab;
+    memset(&a, 0, sizeof a);
+    b = c = a;
+    axyb_rotation_from_axis_angle(ez, v[5] * DEG, a.R);
+    axyb_rotation_from_axis_angle(ey, v[4] * DEG, b.R);
+    axyb_rotation_from_axis_angle(ex, v[3] * DEG, c.R);
+    axyb_transform_compose(&a, &b, &ab);
+    axyb_transform_compose(&ab, &c, D);
+    memcpy(D->t, v, 3 * sizeof(double));
+}
+
+/* --bump / --tool-bump: before bump_at the truth, from then on (and on later passes) the
+ * tracker measures D_b^-1 BASE FK(q) TOOL D_t; simcell_bumped_truth says the same. */
+static void test_bump(void **state)
+{
+    (void)state;
+    simcell_config cfg;
+    simcell_config_default(&cfg);
+    cfg.noise_pos = cfg.noise_rot_deg = 0;
+    cfg.dropout_prob = 0;
+    const double vb[6] = {1, -0.5, 0.25, 0.1, -0.2, 0.3}, vt[6] = {-0.3, 0.2, 0.7, 0.5, 0, -0.1};
+    memcpy(cfg.bump, vb, sizeof vb);
+    memcpy(cfg.tool_bump, vt, sizeof vt);
+    simcell *c;
+    char err[200];
+    assert_int_equal(simcell_create(&cfg, &c, err, sizeof err), -1); /* no --bump-at */
+    assert_non_null(strstr(err, "--bump-at"));
+    cfg.bump_at_s = 5.0;
+    c = make(&cfg);
+    axyb_transform Db, Dt, Dbi, base, tool, A, YB, YBT, want_base, want_tool;
+    bump_of(vb, &Db);
+    bump_of(vt, &Dt);
+    axyb_transform_inverse(&Db, &Dbi);
+    axyb_transform_compose(&Dbi, &cfg.base_in_world, &base);
+    axyb_transform_compose(&cfg.tool_in_flange, &Dt, &tool);
+    simcell_bumped_truth(&cfg, &want_base, &want_tool);
+    assert_true(max_abs_diff(base.R, want_base.R, 9) < 1e-12 && tdist(base.t, want_base.t) < 1e-9);
+    assert_true(max_abs_diff(tool.R, want_tool.R, 9) < 1e-12 && tdist(tool.t, want_tool.t) < 1e-9);
+    const double times[] = {0.5, 4.9, 5.0, 8.0, 0.5 /* a later pass: still bumped */};
+    for (int i = 0; i < 5; i++) {
+        double t = times[i], q[16];
+        int n;
+        tracker_sample s;
+        assert_int_equal(simcell_tracker(c, t, 0, &s), 1);
+        assert_int_equal(simcell_bumped(c), i >= 2);
+        simcell_joints_true(c, t, q, &n);
+        axyb_transform B;
+        axyb_error e;
+        assert_int_equal(axyb_fk(&cfg.model, q, (size_t)n, &B, &e), AXYB_OK);
+        axyb_transform_compose(i >= 2 ? &base : &cfg.base_in_world, &B, &YB);
+        axyb_transform_compose(&YB, i >= 2 ? &tool : &cfg.tool_in_flange, &YBT);
+        axyb_quat qt = {s.orientation[0], s.orientation[1], s.orientation[2], s.orientation[3]};
+        axyb_quat_to_matrix(&qt, A.R);
+        assert_true(tdist(s.position, YBT.t) < 1e-9);
+        assert_true(axyb_rotation_angle_between(A.R, YBT.R) < 1e-9);
+    }
+    simcell_destroy(c);
+}
+
 /* A calibration.json written by the formats library is a valid truth; broken files are
  * reported with the file's name. */
 static void test_truth_file(void **state)
@@ -284,7 +361,7 @@ int main(void)
         cmocka_unit_test(test_default_truth),    cmocka_unit_test(test_plan),
         cmocka_unit_test(test_motion),           cmocka_unit_test(test_tracker_noise),
         cmocka_unit_test(test_creep_and_hidden), cmocka_unit_test(test_truth_file),
-        cmocka_unit_test(test_bad_config),
+        cmocka_unit_test(test_bad_config),       cmocka_unit_test(test_bump),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

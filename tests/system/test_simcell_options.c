@@ -50,6 +50,19 @@ static void test_applies_every_option(void **state)
     assert_true(cfg.creep_deg_s == -2.5);
     assert_int_equal(apply(&cfg, &truth, "hidden-station", "-1", err, sizeof err), 1);
     assert_int_equal(cfg.hidden_station, -1);
+    assert_int_equal(apply(&cfg, &truth, "bump-at", "12.5", err, sizeof err), 1);
+    assert_true(cfg.bump_at_s == 12.5);
+    assert_int_equal(apply(&cfg, &truth, "bump", "1,-2,0.5,0.1,-180,180", err, sizeof err), 1);
+    assert_true(cfg.bump[0] == 1 && cfg.bump[1] == -2 && cfg.bump[2] == 0.5 && cfg.bump[3] == 0.1 &&
+                cfg.bump[4] == -180 && cfg.bump[5] == 180);
+    assert_int_equal(apply(&cfg, &truth, "tool-bump", "0,0,1,0,0,0.5", err, sizeof err), 1);
+    assert_true(cfg.tool_bump[2] == 1 && cfg.tool_bump[5] == 0.5);
+    const char *bad[] = {"1,2,3,4,5", "1,2,3,4,5,6,7", "1,2,3,4,5,181", "a,0,0,0,0,0", "", NULL};
+    for (int i = 0; bad[i]; i++) {
+        assert_int_equal(apply(&cfg, &truth, "bump", bad[i], err, sizeof err), -1);
+        assert_non_null(strstr(err, "--bump: '"));
+    }
+    assert_true(cfg.bump[0] == 1 && cfg.bump[5] == 180); /* unchanged by the refusals */
 }
 
 static void test_refuses_bad_values(void **state)

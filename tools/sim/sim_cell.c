@@ -44,6 +44,16 @@ static void print_transform(FILE *f, const char *name, const axyb_transform *t)
                 t->R[3 * r + 2], t->t[r]);
 }
 
+/* The truth from the bump on, so a log says what the calibration should now converge to. */
+static void print_bumped(const simcell_config *cfg, double t)
+{
+    axyb_transform base, tool;
+    simcell_bumped_truth(cfg, &base, &tool);
+    fprintf(stderr, "axyb-sim-cell: bump at %.3f s; the truth is now\n", t);
+    print_transform(stderr, "BASE = base_in_world", &base);
+    print_transform(stderr, "TOOL = tool_in_flange", &tool);
+}
+
 static void usage(FILE *f)
 {
     simcell_config d;
@@ -61,7 +71,7 @@ static void usage(FILE *f)
             "  --joints-hz HZ      joint state rate (default 250)\n"
             "  --tracker-hz HZ     tracker pose rate (default 200)\n");
     simcell_options_help(f, SIMCELL_OPT_TRACKER_NOISE | SIMCELL_OPT_JOINT_NOISE |
-                                SIMCELL_OPT_DROPOUT | SIMCELL_OPT_EVENTS);
+                                SIMCELL_OPT_DROPOUT | SIMCELL_OPT_EVENTS | SIMCELL_OPT_BUMP);
     fprintf(f,
             "  --lcm-url URL       LCM URL (default: LCM_DEFAULT_URL, else LCM's default)\n"
             "  --joints-channel C  (default AXYB_JOINTS)\n"
@@ -112,6 +122,9 @@ static int options_parse(int argc, char **argv, options *o)
                                           {"moving-station", required_argument, 0, OPT_CELL},
                                           {"creep", required_argument, 0, OPT_CELL},
                                           {"hidden-station", required_argument, 0, OPT_CELL},
+                                          {"bump-at", required_argument, 0, OPT_CELL},
+                                          {"bump", required_argument, 0, OPT_CELL},
+                                          {"tool-bump", required_argument, 0, OPT_CELL},
                                           {"lcm-url", required_argument, 0, 'u'},
                                           {"joints-channel", required_argument, 0, 'j'},
                                           {"tracker-channel", required_argument, 0, 'a'},
@@ -279,7 +292,10 @@ static int run(const options *o, simcell *cell, lcm_t *lcm, int sigfd)
             while (next_j <= now);
         }
         if (now >= next_t) {
+            int was = simcell_bumped(cell);
             simcell_tracker(cell, t, utime, &ts);
+            if (!was && simcell_bumped(cell) && !o->quiet)
+                print_bumped(&o->cell, t);
             publish_tracker(lcm, o->tracker_channel, &ts, o->key_file ? &o->key : NULL);
             do
                 next_t += tp;

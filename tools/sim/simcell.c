@@ -84,6 +84,8 @@ struct simcell {
     double *station; /* stations x n, rad */
     rng noise;       /* this simulator's own noise stream */
     int64_t frame;   /* tracker frame counter */
+    int bumped;      /* the bump has happened (latched) */
+    axyb_transform base_bumped, tool_bumped;
 };
 
 /* Eq. (41a) and (41b) as printed: five digits, so not quite orthonormal. */
@@ -127,6 +129,46 @@ void simcell_config_default(simcell_config *cfg)
     cfg->moving_station = -1;
     cfg->creep_deg_s = 1.0;
     cfg->hidden_station = -1;
+    cfg->bump_at_s = -1;
+}
+
+void simcell_bump_transform(const double v[6], axyb_transform *out)
+{
+    static const double ax[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+    double Rx[9], Ry[9], Rz[9], Rzy[9];
+    axyb_rotation_from_axis_angle(ax[0], v[3] * DEG, Rx);
+    axyb_rotation_from_axis_angle(ax[1], v[4] * DEG, Ry);
+    axyb_rotation_from_axis_angle(ax[2], v[5] * DEG, Rz);
+    for (int r = 0; r < 3; r++)
+        for (int c = 0; c < 3; c++) {
+            Rzy[3 * r + c] = 0;
+            for (int k = 0; k < 3; k++)
+                Rzy[3 * r + c] += Rz[3 * r + k] * Ry[3 * k + c];
+        }
+    for (int r = 0; r < 3; r++)
+        for (int c = 0; c < 3; c++) {
+            out->R[3 * r + c] = 0;
+            for (int k = 0; k < 3; k++)
+                out->R[3 * r + c] += Rzy[3 * r + k] * Rx[3 * k + c];
+        }
+    for (int i = 0; i < 3; i++)
+        out->t[i] = v[i];
+}
+
+void simcell_bumped_truth(const simcell_config *cfg, axyb_transform *base_in_world,
+                          axyb_transform *tool_in_flange)
+{
+    axyb_transform Db, Dt, Dbi;
+    simcell_bump_transform(cfg->bump, &Db);
+    simcell_bump_transform(cfg->tool_bump, &Dt);
+    axyb_transform_inverse(&Db, &Dbi);
+    axyb_transform_compose(&Dbi, &cfg->base_in_world, base_in_world);
+    axyb_transform_compose(&cfg->tool_in_flange, &Dt, tool_in_flange);
+}
+
+int simcell_bumped(const simcell *c)
+{
+    return c->bumped;
 }
 
 int simcell_load_truth(const char *path, simcell_config *cfg, char *err, size_t err_len)
@@ -279,6 +321,11 @@ int simcell_create(const simcell_config *cfg, simcell **out, char *err, size_t e
         snprintf(err, err_len, "dropout probability %g is not in [0, 1]", cfg->dropout_prob);
         return -1;
     }
+    for (int i = 0; i < 6; i++)
+        if (cfg->bump_at_s < 0 && (cfg->bump[i] != 0 || cfg->tool_bump[i] != 0)) {
+            snprintf(err, err_len, "a bump (--bump, --tool-bump) needs its time (--bump-at)");
+            return -1;
+        }
     if (!isfinite(cfg->creep_deg_s)) {
         snprintf(err, err_len, "creep rate must be finite");
         return -1;
@@ -300,6 +347,7 @@ int simcell_create(const simcell_config *cfg, simcell **out, char *err, size_t e
         simcell_destroy(c);
         return -1;
     }
+    simcell_bumped_truth(cfg, &c->base_bumped, &c->tool_bumped);
     /* A stream of its own, distinct from the plan's, so noise never changes the plan. */
     rng_seed(&c->noise, cfg->seed ^ 0x6E6F697365ull);
     *out = c;
@@ -395,7 +443,16 @@ void simcell_joints(simcell *c, double t, int64_t utime, joint_sample *out)
         out->position[j] += rng_sym(&c->noise, c->cfg.joint_noise_deg * DEG);
 }
 
+static int pose_with(const simcell *c, double t, const axyb_transform *base,
+                     const axyb_transform *tool, axyb_transform *A);
+
 int simcell_pose_true(const simcell *c, double t, axyb_transform *A)
+{
+    return pose_with(c, t, &c->cfg.base_in_world, &c->cfg.tool_in_flange, A);
+}
+
+static int pose_with(const simcell *c, double t, const axyb_transform *base,
+                     const axyb_transform *tool, axyb_transform *A)
 {
     double q[SAMPLE_MAX_JOINTS], qd[SAMPLE_MAX_JOINTS];
     joints_at(c, t, q, qd);
@@ -404,8 +461,8 @@ int simcell_pose_true(const simcell *c, double t, axyb_transform *A)
     if (axyb_fk(&c->cfg.model, q, (size_t)c->n, &B, &err) != AXYB_OK)
         return -1;
     /* A = T_world_tool = BASE * B * TOOL (eq. 2, with X = TOOL^-1, Y = BASE). */
-    axyb_transform_compose(&c->cfg.base_in_world, &B, &YB);
-    axyb_transform_compose(&YB, &c->cfg.tool_in_flange, A);
+    axyb_transform_compose(base, &B, &YB);
+    axyb_transform_compose(&YB, tool, A);
     return 0;
 }
 
@@ -432,8 +489,11 @@ int simcell_tracker(simcell *c, double t, int64_t utime, tracker_sample *out)
         out->orientation[0] = 1.0;
         return 0;
     }
+    if (c->cfg.bump_at_s >= 0 && t >= c->cfg.bump_at_s)
+        c->bumped = 1;
     axyb_transform A;
-    if (simcell_pose_true(c, t, &A) != 0) {
+    if (pose_with(c, t, c->bumped ? &c->base_bumped : &c->cfg.base_in_world,
+                  c->bumped ? &c->tool_bumped : &c->cfg.tool_in_flange, &A) != 0) {
         out->visible = 0;
         out->orientation[0] = 1.0;
         return 0;

@@ -31,6 +31,13 @@ typedef struct simcell_config {
     /* Extensions (after the original fields; simcell_config_default sets them). */
     double creep_deg_s; /* creep rate of every joint at moving_station, default 1.0 */
     int hidden_station; /* index of a station during which the target is hidden (-1) */
+    /* A bump (issue 12's drift watch): from simulated time bump_at_s on (-1: never; latched, so
+     * a repeated pass stays bumped) the tracker has moved by D_b = Trans(x,y,z) Rz(rz) Ry(ry)
+     * Rx(rx) of bump[] = {x, y, z, rx, ry, rz} (length unit, degrees): it measures D_b^-1 A, so
+     * BASE becomes D_b^-1 BASE; and the tool by D_t of tool_bump[]: TOOL becomes TOOL D_t. */
+    double bump_at_s;
+    double bump[6];
+    double tool_bump[6];
 } simcell_config;
 
 typedef struct simcell simcell;
@@ -58,9 +65,18 @@ void simcell_station_joints(const simcell *c, int k, double *q);
 /* Noise-free A(t) = BASE * FK(q(t)) * TOOL. Returns 0, or -1 if the model cannot be evaluated. */
 int simcell_pose_true(const simcell *c, double t, axyb_transform *A);
 
+/* D = Trans(x,y,z) Rz(rz) Ry(ry) Rx(rx) of v = {x, y, z, rx, ry, rz} (rx..rz in degrees). */
+void simcell_bump_transform(const double v[6], axyb_transform *out);
+/* The truth after the bump: BASE' = D_b^-1 BASE, TOOL' = TOOL D_t (cfg's bump and tool_bump). */
+void simcell_bumped_truth(const simcell_config *cfg, axyb_transform *base_in_world,
+                          axyb_transform *tool_in_flange);
+/* 1 once the bump has happened (simcell_tracker saw t >= bump_at_s). */
+int simcell_bumped(const simcell *c);
+
 /* Command-line options of the cell, shared by every simulator (simcell_options.c). A program
  * lists the ones it takes in its getopt table under their names: truth, seed, stations, dwell,
- * move, noise-rot, noise-pos, joint-noise, dropout, moving-station, creep, hidden-station.
+ * move, noise-rot, noise-pos, joint-noise, dropout, moving-station, creep, hidden-station,
+ * bump-at, bump, tool-bump (the last two: six comma-separated numbers x,y,z,rx,ry,rz).
  * simcell_option applies option `name` (without "--") with argument `arg` to cfg (truth: stores
  * arg in *truth, to be read with simcell_load_truth after parsing). Returns 1 if applied, 0 if
  * name is not a cell option (nothing changed), -1 if arg is bad: err then reads
@@ -83,6 +99,7 @@ int simcell_parse_long(const char *opt, const char *s, long lo, long hi, long *o
 #define SIMCELL_OPT_JOINT_NOISE   0x08u /* --joint-noise */
 #define SIMCELL_OPT_DROPOUT       0x10u /* --dropout */
 #define SIMCELL_OPT_EVENTS        0x20u /* --moving-station --creep --hidden-station */
+#define SIMCELL_OPT_BUMP          0x40u /* --bump-at --bump --tool-bump */
 void simcell_options_help(FILE *f, unsigned which);
 
 #endif

@@ -60,6 +60,30 @@ static int parse_seed(const char *s, uint64_t *out, char *err, size_t err_len)
     return 0;
 }
 
+/* "x,y,z,rx,ry,rz": lengths within +-1e6, angles (degrees) within +-180. */
+static int parse_bump(const char *opt, const char *s, double out[6], char *err, size_t err_len)
+{
+    const char *p = s;
+    double v6[6];
+    for (int i = 0; i < 6; i++) {
+        char *end;
+        errno = 0;
+        double v = strtod(p, &end);
+        double lim = i < 3 ? 1e6 : 180;
+        if (errno || end == p || !(v >= -lim && v <= lim) || *end != (i < 5 ? ',' : '\0')) {
+            snprintf(err, err_len,
+                     "--%s: '%s' is not x,y,z,rx,ry,rz (six numbers; lengths within +-1e6, "
+                     "degrees within +-180): item %d",
+                     opt, s, i + 1);
+            return -1;
+        }
+        v6[i] = v;
+        p = end + 1;
+    }
+    memcpy(out, v6, sizeof v6);
+    return 0;
+}
+
 int simcell_option(const char *name, const char *arg, simcell_config *cfg, const char **truth,
                    char *err, size_t err_len)
 {
@@ -90,6 +114,12 @@ int simcell_option(const char *name, const char *arg, simcell_config *cfg, const
         rc = simcell_parse_double(name, arg, -1e3, 1e3, &cfg->creep_deg_s, err, err_len);
     else if (strcmp(name, "hidden-station") == 0)
         rc = parse_int(name, arg, -1, 9999, &cfg->hidden_station, err, err_len);
+    else if (strcmp(name, "bump-at") == 0)
+        rc = simcell_parse_double(name, arg, 0, 1e9, &cfg->bump_at_s, err, err_len);
+    else if (strcmp(name, "bump") == 0)
+        rc = parse_bump(name, arg, cfg->bump, err, err_len);
+    else if (strcmp(name, "tool-bump") == 0)
+        rc = parse_bump(name, arg, cfg->tool_bump, err, err_len);
     else {
         snprintf(err, err_len, "--%s: not an option of the simulated cell", name);
         return 0;
@@ -130,4 +160,10 @@ void simcell_options_help(FILE *f, unsigned which)
                 "  --creep DEG_S       creep rate of every joint at that station (default %g)\n"
                 "  --hidden-station K  the target is hidden during station K (default none)\n",
                 d.creep_deg_s);
+    if (which & SIMCELL_OPT_BUMP)
+        fprintf(f, "  --bump-at S         simulated time of the bump (--bump, --tool-bump)\n"
+                   "  --bump X,Y,Z,RX,RY,RZ  the tracker moves by D = Trans(X,Y,Z) Rz(RZ) Ry(RY)\n"
+                   "                      Rx(RX) (mm, deg): it measures D^-1 A, BASE becomes\n"
+                   "                      D^-1 BASE\n"
+                   "  --tool-bump X,Y,Z,RX,RY,RZ  the tool moves: TOOL becomes TOOL D\n");
 }

@@ -8,5 +8,6 @@
 #include "axyb/fk.h"
 #include "axyb/version.h"
 #include "axyb/kinematics.h"
+#include "axyb/drift.h"
 
 #endif

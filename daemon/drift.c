@@ -1,0 +1,212 @@
+/* axybd — the drift watch (see drift.h). */
+#include "drift.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "axyb/drift.h"
+#include "axybd_internal.h"
+
+/* A_i from the averaged tracker pose, B_i = FK(q_i) (eq. 4), as policy.c forms them. */
+static int pair_of(const axybd *d, const station_pair *sp, axyb_pair *out, axyb_error *e)
+{
+    memset(out, 0, sizeof *out);
+    const axyb_quat q = {sp->orientation[0], sp->orientation[1], sp->orientation[2],
+                         sp->orientation[3]};
+    if (axyb_transform_from_quat(&q, sp->position, AXYB_QUAT_TOL, &out->A, e) != AXYB_OK)
+        return -1;
+    return axyb_fk(&d->cfg.model, sp->q, (size_t)sp->num_joints, &out->B, e) == AXYB_OK ? 0 : -1;
+}
+
+/* The test's options: the noise is the solve's; when it was estimated, from good_m pairs less
+ * the outliers, each of its two components has a redundancy of about 3 m - 6 (axyb/drift.h). */
+static void options_of(const axybd *d, const policy_result *r, axyb_drift_options *o)
+{
+    memset(o, 0, sizeof *o);
+    o->alpha = d->cfg.drift_alpha;
+    int known = d->cfg.sigma_rot_deg > 0 && d->cfg.sigma_pos > 0;
+    int used = (int)r->good_m - r->good->outliers;
+    o->noise_dof = known ? 0 : (3 * used - 6 > 1 ? 3 * used - 6 : 1);
+}
+
+/* The last n pairs of the store back in (or out of) the solves. */
+static void set_last_excluded(axybd *d, int n, int skip_last, int excluded)
+{
+    int count = store_count(d->store) - (skip_last ? 1 : 0);
+    for (int i = count - n; i < count; i++)
+        if (i >= 0)
+            store_exclude(d->store, i, excluded);
+}
+
+/* Moves calibration.json next to the archived pairs (same stamp): link, never over a name, then
+ * unlink. 0 when moved or there was none. */
+static int archive_calibration(axybd *d, const char *pairs_path, char *moved, size_t moved_len)
+{
+    char src[4200];
+    snprintf(src, sizeof src, "%s/calibration.json", d->state_dir);
+    if (access(src, F_OK) != 0)
+        return 0;
+    const char *base = strrchr(pairs_path, '/');
+    const char *stamp = base ? strstr(base, "pairs-") : NULL;
+    if (stamp == NULL)
+        return -1;
+    snprintf(moved, moved_len, "%.*scalibration-%s", (int)(stamp - pairs_path), pairs_path,
+             stamp + 6);
+    if (link(src, moved) != 0 || unlink(src) != 0)
+        return -1;
+    return 0;
+}
+
+static void raise_drift(axybd *d, const policy_result *r, const axyb_drift_options *o)
+{
+    drift_watch *w = &d->drift;
+    int n = w->failures, count = store_count(d->store);
+    station_pair *failing = calloc((size_t)n, sizeof *failing);
+    axyb_pair *pairs = calloc((size_t)n, sizeof *pairs);
+    if (failing == NULL || pairs == NULL) {
+        free(failing);
+        free(pairs);
+        daemon_set_error(d, "drift: out of memory");
+        return;
+    }
+    axyb_error e;
+    for (int i = 0; i < n; i++) {
+        failing[i] = *store_get(d->store, count - n + i);
+        failing[i].excluded = 0;
+        pair_of(d, &failing[i], &pairs[i], &e); /* tested already: it converts */
+    }
+    axyb_drift_explanation x;
+    if (axyb_drift_explain(r->good, pairs, (size_t)n, o, &x, &e) != AXYB_OK)
+        snprintf(x.summary, sizeof x.summary, "side unknown (%.200s)", e.message);
+    free(pairs);
+    snprintf(w->text, sizeof w->text, "%s; %d stations in a row failed the %g test", x.summary, n,
+             o->alpha);
+    w->alarms++;
+    w->failures = 0;
+    /* The pairs before the drift describe a cell that is gone: archived, never deleted. */
+    char path[4608] = "", msg[512], cal[4700] = "";
+    if (store_archive(d->store, path, sizeof path, msg, sizeof msg) != 0) {
+        daemon_set_error(d,
+                         "drift: %s; cannot archive the %d pairs (%s): they stay, the failing "
+                         "ones excluded",
+                         w->text, count, msg);
+        w->active = 1;
+        free(failing);
+        return;
+    }
+    if (archive_calibration(d, path, cal, sizeof cal) != 0)
+        daemon_log("drift: cannot move calibration.json to the archive (%s): left in place",
+                   strerror(errno));
+    store_clear(d->store);
+    for (int i = 0; i < n; i++)
+        store_add(d->store, &failing[i]);
+    free(failing);
+    policy_forget(d->pol);
+    w->active = 1;
+    w->recalibration = 0;
+    daemon_set_error(d,
+                     "drift: %s; the %d pairs before it archived as %s%s%s; re-calibrating from "
+                     "the stations after it",
+                     w->text, count - n, path, cal[0] ? ", calibration.json as " : "", cal);
+}
+
+void drift_after_pair(axybd *d)
+{
+    drift_watch *w = &d->drift;
+    policy_result r;
+    policy_get_result(d->pol, &r);
+    int count = store_count(d->store);
+    if (!d->cfg.drift_enabled || !r.calibrated || r.restored || !r.good->has_covariance ||
+        count == 0) {
+        w->failures = 0;
+        return;
+    }
+    const station_pair *sp = store_get(d->store, count - 1);
+    axyb_pair p;
+    axyb_error e;
+    if (pair_of(d, sp, &p, &e) != 0)
+        return; /* the solve reports it */
+    axyb_drift_options o;
+    options_of(d, &r, &o);
+    axyb_drift_test_result t;
+    if (axyb_drift_test(r.good, &p, &o, &t, &e) != AXYB_OK) {
+        daemon_log("drift: pair %d not tested: %s", count - 1, e.message);
+        return;
+    }
+    double dr = sqrt(t.residual[0] * t.residual[0] + t.residual[1] * t.residual[1] +
+                     t.residual[2] * t.residual[2]);
+    double dp = sqrt(t.residual[3] * t.residual[3] + t.residual[4] * t.residual[4] +
+                     t.residual[5] * t.residual[5]);
+    if (!t.failed) {
+        if (w->failures > 0) {
+            daemon_log("drift: pair %d fits (statistic %.3g < %.3g); the %d failing before it "
+                       "taken as chance, back in the solves",
+                       count - 1, t.statistic, t.threshold, w->failures);
+            set_last_excluded(d, w->failures, 1, 0);
+        }
+        w->failures = 0;
+        return;
+    }
+    store_exclude(d->store, count - 1, 1);
+    w->failures++;
+    daemon_log("drift: pair %d fails the calibration's prediction: statistic %.4g > %.4g (alpha "
+               "%g, p %.3g; residual %.4g mm, %.4g deg); %d of %d in a row, excluded from the "
+               "solves",
+               count - 1, t.statistic, t.threshold, o.alpha, t.p_value, dp, dr * 180 / M_PI,
+               w->failures, d->cfg.drift_consecutive);
+    if (w->failures >= d->cfg.drift_consecutive)
+        raise_drift(d, &r, &o);
+}
+
+void drift_on_solved(axybd *d)
+{
+    drift_watch *w = &d->drift;
+    if (!w->active)
+        return;
+    w->active = 0;
+    w->recalibration = 1;
+    daemon_log("drift: re-calibrated from %d pairs after the drift (%s)", store_count(d->store),
+               w->text);
+    if (strncmp(d->last_error, "drift: ", 7) == 0)
+        d->last_error[0] = '\0';
+}
+
+char *drift_json(const axybd *d, char *json)
+{
+    if (json == NULL || !d->drift.recalibration)
+        return json;
+    char *end = strrchr(json, '}');
+    if (end == NULL)
+        return json;
+    size_t head = (size_t)(end - json);
+    while (head > 0 && (json[head - 1] == '\n' || json[head - 1] == ' '))
+        head--;
+    char esc[2 * sizeof d->drift.text];
+    size_t k = 0;
+    for (const char *s = d->drift.text; *s && k + 2 < sizeof esc; s++) {
+        if (*s == '"' || *s == '\\')
+            esc[k++] = '\\';
+        esc[k++] = (unsigned char)*s < 0x20 ? ' ' : *s;
+    }
+    esc[k] = '\0';
+    size_t len = head + strlen(esc) + 64;
+    char *out = malloc(len);
+    if (out == NULL)
+        return json;
+    snprintf(out, len, "%.*s,\n  \"recalibration\": true,\n  \"drift\": \"%s\"\n}\n", (int)head,
+             json, esc);
+    free(json);
+    return out;
+}
+
+void drift_reset(axybd *d)
+{
+    d->drift.failures = 0;
+    d->drift.active = 0;
+    d->drift.recalibration = 0;
+    d->drift.text[0] = '\0';
+}

@@ -1,0 +1,37 @@
+/* axybd — the drift watch (issue 12): once calibrated, each new station is tested against the
+ * calibration's prediction (axyb_drift_test: chi-square, or F with estimated noise, at [drift]
+ * alpha per station). A failing station is kept in the store but excluded from the solves; a
+ * passing one after it takes the failures back (chance, at rate alpha). [drift] consecutive
+ * failures in a row are a drift: axyb_drift_explain names the side that moved (BASE, TOOL or
+ * both) and by how much, every pair so far goes to archive/pairs-<UTC>.json (and
+ * calibration.json to archive/calibration-<UTC>.json: a robot program must not keep using it),
+ * the failing stations become the first pairs of the new store, the old calibration is
+ * forgotten, and status says "drift" until the solve of the post-drift pairs succeeds; that
+ * calibration and every later one carry recalibration = true and the drift text (in
+ * calibration_t and calibration.json) until a RESET. Part of the daemon proper (it uses struct
+ * axybd: the store, the policy, last_error). */
+#ifndef AXYBD_DRIFT_H
+#define AXYBD_DRIFT_H
+
+struct axybd;
+
+typedef struct drift_watch {
+    int failures;      /* failing stations in a row (the store's last pairs, excluded) */
+    int alarms;        /* drifts raised since the start */
+    int active;        /* a drift raised, not re-calibrated yet: status "drift" */
+    int recalibration; /* the calibration in effect is a re-calibration after a drift */
+    char text[400];    /* the side and the size of the last drift */
+} drift_watch;
+
+/* After a new pair was added to the store (its last pair), before the solve: tests it against
+ * the calibration in effect, and raises the drift after [drift] consecutive failures. */
+void drift_after_pair(struct axybd *d);
+/* A solve succeeded: a drift in progress is re-calibrated. */
+void drift_on_solved(struct axybd *d);
+/* calibration.json text with "recalibration" and "drift" added when they apply; takes json
+ * (malloc'd, may be NULL) and returns the text to write (malloc'd, or json itself). */
+char *drift_json(const struct axybd *d, char *json);
+/* RESET: forget the drift state (not the alarm count). */
+void drift_reset(struct axybd *d);
+
+#endif
