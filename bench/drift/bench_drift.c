@@ -107,6 +107,7 @@ int main(int argc, char **argv)
     const double sigmas[3][2] = {{0.002, 0.02}, {0.01, 0.1}, {0.03, 0.3}}; /* deg, mm per pair */
     const double bumps[4] = {0.2, 0.5, 1.0, 2.0};
     enum { CAP = 50 };
+    setvbuf(stdout, NULL, _IOLBF, 0);
     printf("bench_drift: PUMA 560, eq. (41) truth; calibration from %d pairs (auto); alpha %g per "
            "station, %d in a row = alarm; %d trials per row\n",
            pairs, alpha, consecutive, trials);

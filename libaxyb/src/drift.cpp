@@ -143,24 +143,48 @@ double beta_i(double a, double b, double x)
     return 1.0 - bt * beta_cf(b, a, 1.0 - x) / b;
 }
 
-// x >= from with sf(x) = q for a decreasing sf: bracket in steps of 1.25, then bisection.
+// x >= from with sf(x) = q for a decreasing sf: bracket in steps of 1.25, then the Illinois
+// variant of regula falsi on log sf (superlinear: a handful of evaluations of sf, each of which
+// may be an integral), stopping when the bracket or the step is below tol relative.
 template <class F> double isf(F sf, double q, double tol = 1e-12, double from = 0.0)
 {
     if (!(q > 0.0 && q < 1.0))
         return std::nan("");
+    const double lq = std::log(q);
     double lo = from, hi = from > 0 ? 1.25 * from : 1.0;
-    while (sf(hi) > q && hi < 1e300) {
+    double fhi = std::log(sf(hi)) - lq;
+    while (fhi > 0 && hi < 1e300) {
         lo = hi;
         hi *= 1.25;
+        fhi = std::log(sf(hi)) - lq;
     }
-    for (int i = 0; i < 2000 && hi - lo > tol * hi; ++i) {
-        const double mid = 0.5 * (lo + hi);
-        if (sf(mid) > q)
-            lo = mid;
-        else
-            hi = mid;
+    double flo = std::log(sf(lo)) - lq; // > 0 (sf(0) = 1 > q) or at a bracket step
+    if (!(flo > 0) || !std::isfinite(fhi))
+        return hi;
+    double x = hi;
+    int side = 0;
+    for (int i = 0; i < 200 && hi - lo > tol * hi; ++i) {
+        const double xn = (lo * fhi - hi * flo) / (fhi - flo);
+        const double fx = std::log(sf(xn)) - lq;
+        const bool small = std::fabs(xn - x) <= tol * xn;
+        x = xn;
+        if (fx == 0 || small)
+            break;
+        if (fx > 0) {
+            lo = x;
+            flo = fx;
+            if (side == 1)
+                fhi *= 0.5;
+            side = 1;
+        } else {
+            hi = x;
+            fhi = fx;
+            if (side == -1)
+                flo *= 0.5;
+            side = -1;
+        }
     }
-    return 0.5 * (lo + hi);
+    return x;
 }
 
 // Density of a F(a, nu), a chi-square with a dof over an independent chi-square with nu dof

@@ -257,6 +257,37 @@ static void test_false_alarm_rate(void **state)
     assert_true(fabs(100.0 * fail_f[1] / n - 1.0) <= 0.6);
 }
 
+/* The daemon's defaults on a steady cell: 10 calibrations, 200 stations each, alpha 0.001 and 2
+ * failures in a row for an alarm: about 2 failing stations in the 2000 are expected and no alarm
+ * (its chance is about 2000 alpha^2 = 0.002). */
+static void test_steady_no_alarm(void **state)
+{
+    (void)state;
+    rng g = {0x57eadull};
+    int failures = 0, alarms = 0;
+    for (int t = 0; t < 10; t++) {
+        cell c;
+        make_cell(&g, &c);
+        axyb_result cal;
+        calibrate(&g, &c, 12, &cal);
+        axyb_drift_options o = {0.001, 0, 0, 3 * 12 - 6};
+        int run = 0;
+        for (int s = 0; s < 200; s++) {
+            axyb_pair p;
+            station(&g, &c, &c.X, &c.Y, &p);
+            axyb_drift_test_result r;
+            axyb_error e;
+            assert_int_equal(axyb_drift_test(&cal, &p, &o, &r, &e), AXYB_OK);
+            failures += r.failed;
+            run = r.failed ? run + 1 : 0;
+            alarms += run == 2;
+        }
+    }
+    printf("steady: %d of 2000 stations failed at alpha 0.001, %d alarms\n", failures, alarms);
+    assert_int_equal(alarms, 0);
+    assert_true(failures <= 8); /* Poisson(2): P(> 8) ~ 2e-4 */
+}
+
 /* The bump of the simulator (tools/sim/simcell.h): D = Trans(x,y,z) Rz(rz) Ry(ry) Rx(rx). */
 static void bump(const double v[6], axyb_transform *D)
 {
@@ -354,9 +385,8 @@ static void test_explain(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_distributions),
-        cmocka_unit_test(test_statistic_by_hand),
-        cmocka_unit_test(test_false_alarm_rate),
+        cmocka_unit_test(test_distributions),    cmocka_unit_test(test_statistic_by_hand),
+        cmocka_unit_test(test_false_alarm_rate), cmocka_unit_test(test_steady_no_alarm),
         cmocka_unit_test(test_explain),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
