@@ -187,17 +187,22 @@ int main(int argc, char **argv)
                     named++;
             }
             qsort(n_detect, (size_t)trials, sizeof *n_detect, cmp);
-            snprintf(cols[b], sizeof cols[b], "med %d p90 %d%s BASE %.0f%%", n_detect[trials / 2],
-                     n_detect[(int)(0.9 * trials)] > CAP ? -1 : n_detect[(int)(0.9 * trials)],
-                     never ? "*" : "", 100.0 * named / trials);
+            char med[16], p90[16];
+            int nm = n_detect[trials / 2], n9 = n_detect[(int)(0.9 * trials)];
+            snprintf(med, sizeof med, nm > CAP ? ">%d" : "%d", nm > CAP ? CAP : nm);
+            snprintf(p90, sizeof p90, n9 > CAP ? ">%d" : "%d", n9 > CAP ? CAP : n9);
+            snprintf(cols[b], sizeof cols[b], "%s/%s det %.0f%% BASE %.0f%%", med, p90,
+                     100.0 * (trials - never) / trials,
+                     trials > never ? 100.0 * named / (trials - never) : 0.0);
         }
         printf("%5.3g mm %5.3g deg %-26s %-26s %-26s %-26s %.3f %% (of %ld), %.3f\n", sp,
                sigmas[s][0], cols[0], cols[1], cols[2], cols[3], 100.0 * failed / tested, tested,
                windows ? 200.0 * alarms / windows : 0.0);
     }
-    printf("stations to the alarm: median and 90th percentile (-1: beyond %d); * some trials "
-           "never alarmed within %d; BASE %%: trials whose explanation named BASE\n",
-           CAP, CAP);
+    printf("bump columns: stations after the bump to the alarm, median/90th percentile (>%d: "
+           "not within %d); det: trials alarmed within %d; BASE: of those, the explanation "
+           "named BASE\n",
+           CAP, CAP, CAP);
     free(p);
     free(n_detect);
     return 0;
