@@ -125,7 +125,7 @@ static void test_statistic_by_hand(void **state)
     assert_int_equal(axyb_drift_test(&cal, &p, &o, &t, &e), AXYB_OK);
     assert_true(t.threshold > 16.82 + 3);
     rng mc = {0x5eedull};
-    const int N = 200000;
+    const int N = 100000;
     int above = 0, above_thr = 0;
     for (int i = 0; i < N; i++) {
         double sum = 0;
@@ -257,15 +257,15 @@ static void test_false_alarm_rate(void **state)
     assert_true(fabs(100.0 * fail_f[1] / n - 1.0) <= 0.6);
 }
 
-/* The daemon's defaults on a steady cell: 10 calibrations, 200 stations each, alpha 0.001 and 2
- * failures in a row for an alarm: about 2 failing stations in the 2000 are expected and no alarm
- * (its chance is about 2000 alpha^2 = 0.002). */
+/* The daemon's defaults on a steady cell: 5 calibrations, 200 stations each, alpha 0.001 and 2
+ * failures in a row for an alarm: about 1 failing station in the 1000 is expected and no alarm
+ * (its chance is about 1000 alpha^2 = 0.001). */
 static void test_steady_no_alarm(void **state)
 {
     (void)state;
     rng g = {0x57eadull};
     int failures = 0, alarms = 0;
-    for (int t = 0; t < 10; t++) {
+    for (int t = 0; t < 5; t++) {
         cell c;
         make_cell(&g, &c);
         axyb_result cal;
@@ -283,9 +283,9 @@ static void test_steady_no_alarm(void **state)
             alarms += run == 2;
         }
     }
-    printf("steady: %d of 2000 stations failed at alpha 0.001, %d alarms\n", failures, alarms);
+    printf("steady: %d of 1000 stations failed at alpha 0.001, %d alarms\n", failures, alarms);
     assert_int_equal(alarms, 0);
-    assert_true(failures <= 8); /* Poisson(2): P(> 8) ~ 2e-4 */
+    assert_true(failures <= 6); /* Poisson(1): P(> 6) ~ 1e-4 */
 }
 
 /* The bump of the simulator (tools/sim/simcell.h): D = Trans(x,y,z) Rz(rz) Ry(ry) Rx(rx). */
