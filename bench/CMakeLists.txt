@@ -15,3 +15,5 @@ add_subdirectory(timesync)
 add_subdirectory(plan)
 # axybd's live guidance (issue 12).
 add_subdirectory(guidance)
+# Drift watch (issue 12).
+add_subdirectory(drift)

@@ -132,6 +132,10 @@ typedef struct config {
     int guidance_samples;           /* pool drawn within the limits without candidates */
     int guidance_workspace_samples; /* configurations the predicted std is taken over */
     double guidance_target_std_pos; /* length unit; 0 = none */
+    /* [drift] (daemon/drift.h) */
+    int drift_enabled;
+    double drift_alpha;    /* false-alarm probability per station */
+    int drift_consecutive; /* failing stations in a row that raise the alarm */
 } config;
 
 /* The defaults (the values daemon/axybd.conf documents). */

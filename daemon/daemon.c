@@ -82,9 +82,10 @@ void daemon_save_pairs(axybd *d)
 
 void daemon_save_calibration(axybd *d)
 {
-    /* One calibration.json: the continuous solve's once there is one (see daemon_continuous). */
-    char *json =
-        d->cont && continuous_good(d->cont) ? continuous_json(d->cont) : policy_json(d->pol);
+    /* One calibration.json: the continuous solve's once there is one (see daemon_continuous),
+     * with the drift watch's re-calibration note. */
+    char *json = drift_json(d, d->cont && continuous_good(d->cont) ? continuous_json(d->cont)
+                                                                   : policy_json(d->pol));
     if (json == NULL)
         return;
     char msg[512];
@@ -176,6 +177,7 @@ void daemon_solve(axybd *d, int force_publish)
     policy_outcome o = policy_run(d->pol, d->store, msg, sizeof msg);
     double ms = (loop_mono_us() - t0) / 1e3;
     if (o == POLICY_SOLVED) {
+        drift_on_solved(d);
         publish_calibration(d);
         daemon_log("%s (%.1f ms)", msg, ms);
         policy_result r;
@@ -227,6 +229,7 @@ void daemon_drain_station(axybd *d)
                    store_count(d->store), ev.by_command ? " (capture command)" : "",
                    p->tracker_samples, p->tracker_visible, p->joint_samples, p->spread_pos,
                    p->spread_rot * 180 / M_PI, dropped ? "; store full, oldest pair dropped" : "");
+        drift_after_pair(d);
         daemon_solve(d, 0);
         daemon_save_pairs(d);
     }

@@ -128,7 +128,8 @@ static void calibration_message(axybd *d, int64_t utime, axyb_calibration_t *out
     out->kinematic_nominal = out->kinematic_estimate = out->kinematic_std = none_d;
     out->kinematic_identified = none_o;
     out->kinematic_name = ka->name; /* not read while num_kinematic is 0 */
-    out->drift = (char *)"";
+    out->recalibration = d->drift.recalibration != 0;
+    out->drift = d->drift.recalibration ? d->drift.text : (char *)"";
     out->num_pairs = (int32_t)r.m;
     switch (r.status) {
     case AXYB_OK:
@@ -236,6 +237,8 @@ static const char *state_name(axybd *d, const station_stats *ss, int64_t now)
         return "error";
     int fresh = (d->joints_last_mono && now - d->joints_last_mono < 2000000) ||
                 (d->tracker_last_mono && now - d->tracker_last_mono < 2000000);
+    if (d->drift.active)
+        return "drift"; /* until the post-drift pairs give a calibration (drift.c) */
     if (fresh && strcmp(ss->phase, "settling") == 0)
         return "station";
     /* The guidance's target judges the station solves it predicts; a continuous solve (its own
@@ -284,6 +287,8 @@ void publish_status(axybd *d, int64_t now)
         m.tracker_late_ms = cr->r.tracker_late_ms;
         m.tracker_late_std_ms = cr->r.std_ms;
     }
+    m.drift_failures = d->drift.failures;
+    m.drift_alarms = d->drift.alarms;
     /* A second publisher on an input channel: said once a second at most, and in last_error. */
     if (interleaved != d->logged_interleaved) {
         snprintf(d->last_error, sizeof d->last_error,

@@ -10,5 +10,6 @@
 #include "axyb/kinematics.h"
 #include "axyb/timesync.h"
 #include "axyb/plan.h"
+#include "axyb/drift.h"
 
 #endif
