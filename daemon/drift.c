@@ -8,18 +8,25 @@
 #include <string.h>
 #include <unistd.h>
 
+#include <jansson.h>
+
 #include "axyb/drift.h"
 #include "axybd_internal.h"
 
-/* A_i from the averaged tracker pose, B_i = FK(q_i) (eq. 4), as policy.c forms them. */
-static int pair_of(const axybd *d, const station_pair *sp, axyb_pair *out, axyb_error *e)
+/* A_i from the averaged tracker pose, B_i = FK(q_i) (eq. 4), as policy.c forms them - with the
+ * calibrated geometry when the calibration is a kinematic one ([solve] kinematics): its BASE and
+ * TOOL belong to that model, and against the nominal FK a steady cell would look moved by the
+ * robot's own geometry error (~1 mm). */
+static int pair_of(const axybd *d, const policy_result *r, const station_pair *sp, axyb_pair *out,
+                   axyb_error *e)
 {
     memset(out, 0, sizeof *out);
     const axyb_quat q = {sp->orientation[0], sp->orientation[1], sp->orientation[2],
                          sp->orientation[3]};
     if (axyb_transform_from_quat(&q, sp->position, AXYB_QUAT_TOL, &out->A, e) != AXYB_OK)
         return -1;
-    return axyb_fk(&d->cfg.model, sp->q, (size_t)sp->num_joints, &out->B, e) == AXYB_OK ? 0 : -1;
+    const axyb_robot_model *model = r->kin != NULL ? &r->kin->model : &d->cfg.model;
+    return axyb_fk(model, sp->q, (size_t)sp->num_joints, &out->B, e) == AXYB_OK ? 0 : -1;
 }
 
 /* The test's options: the noise is the solve's; when it was estimated, from good_m pairs less
@@ -30,7 +37,11 @@ static void options_of(const axybd *d, const policy_result *r, axyb_drift_option
     o->alpha = d->cfg.drift_alpha;
     int known = d->cfg.sigma_rot_deg > 0 && d->cfg.sigma_pos > 0;
     int used = (int)r->good_m - r->good->outliers;
-    o->noise_dof = known ? 0 : (3 * used - 6 > 1 ? 3 * used - 6 : 1);
+    /* A kinematic calibration also spent its identified geometry parameters (beyond the 12 of
+     * BASE and TOOL) on the same residuals: about half of them from each component. */
+    int geometry = r->kin != NULL ? (r->kin->identified - 12) / 2 : 0;
+    int dof = 3 * used - 6 - geometry;
+    o->noise_dof = known ? 0 : (dof > 1 ? dof : 1);
 }
 
 /* The last n pairs of the store back in (or out of) the solves. */
@@ -77,7 +88,7 @@ static void raise_drift(axybd *d, const policy_result *r, const axyb_drift_optio
     for (int i = 0; i < n; i++) {
         failing[i] = *store_get(d->store, count - n + i);
         failing[i].excluded = 0;
-        pair_of(d, &failing[i], &pairs[i], &e); /* tested already: it converts */
+        pair_of(d, r, &failing[i], &pairs[i], &e); /* tested already: it converts */
     }
     axyb_drift_explanation x;
     if (axyb_drift_explain(r->good, pairs, (size_t)n, o, &x, &e) != AXYB_OK)
@@ -128,7 +139,7 @@ void drift_after_pair(axybd *d)
     const station_pair *sp = store_get(d->store, count - 1);
     axyb_pair p;
     axyb_error e;
-    if (pair_of(d, sp, &p, &e) != 0)
+    if (pair_of(d, &r, sp, &p, &e) != 0)
         return; /* the solve reports it */
     axyb_drift_options o;
     options_of(d, &r, &o);
@@ -179,26 +190,17 @@ char *drift_json(const axybd *d, char *json)
 {
     if (json == NULL || !d->drift.recalibration)
         return json;
-    char *end = strrchr(json, '}');
-    if (end == NULL)
-        return json;
-    size_t head = (size_t)(end - json);
-    while (head > 0 && (json[head - 1] == '\n' || json[head - 1] == ' '))
-        head--;
-    char esc[2 * sizeof d->drift.text];
-    size_t k = 0;
-    for (const char *s = d->drift.text; *s && k + 2 < sizeof esc; s++) {
-        if (*s == '"' || *s == '\\')
-            esc[k++] = '\\';
-        esc[k++] = (unsigned char)*s < 0x20 ? ' ' : *s;
-    }
-    esc[k] = '\0';
-    size_t len = head + strlen(esc) + 64;
-    char *out = malloc(len);
+    /* Through jansson, as every other state file: the text is escaped by the library, and the
+     * keys join the calibration's own object whatever its layout. */
+    json_error_t jerr;
+    json_t *root = json_loads(json, 0, &jerr);
+    char *out = NULL;
+    if (json_is_object(root) && json_object_set_new(root, "recalibration", json_true()) == 0 &&
+        json_object_set_new(root, "drift", json_string(d->drift.text)) == 0)
+        out = json_dumps(root, JSON_INDENT(2) | JSON_REAL_PRECISION(17));
+    json_decref(root);
     if (out == NULL)
-        return json;
-    snprintf(out, len, "%.*s,\n  \"recalibration\": true,\n  \"drift\": \"%s\"\n}\n", (int)head,
-             json, esc);
+        return json; /* out of memory, or not an object: the calibration without the note */
     free(json);
     return out;
 }
