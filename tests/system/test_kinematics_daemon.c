@@ -374,9 +374,19 @@ static void test_daemon_kinematics(void **state)
     }
     if (sim_rc == -2)
         sim_rc = sys_stop(sim, 5.0);
+    /* The last pair's solve may still be running (a kinematic solve with its cross-validation
+     * takes a second or more in the sanitizer build): listen until the calibrations have been
+     * quiet for 2 s, so the last one heard is the one calibration.json holds. */
     t0 = now_s();
-    while (now_s() - t0 < 0.5)
+    double quiet_since = t0;
+    int heard = l.received;
+    while (now_s() - quiet_since < 2.0 && now_s() - t0 < 30.0) {
         lcm_handle_timeout(lcm, 100);
+        if (l.received != heard) {
+            heard = l.received;
+            quiet_since = now_s();
+        }
+    }
     axyb_calibration_t_unsubscribe(lcm, sub);
     lcm_destroy(lcm);
     int daemon_rc = sys_stop(daemon, 10.0);
