@@ -689,6 +689,29 @@ static void long_joint_name(void **state)
     free(out);
 }
 
+/* A URDF must be UTF-8: a multi-byte character cut short at the end of the text (TinyXML once
+ * read past the buffer on it: fuzz_urdf) or a stray continuation byte is refused, naming the
+ * line and the byte; well-formed UTF-8 (a degree sign in a comment) is read. */
+static void not_utf8(void **state)
+{
+    (void)state;
+    const char *good = "<robot name=\"r\">\n  <!-- 90\xC2\xB0 -->\n  <link name=\"a\"/>\n  <link "
+                       "name=\"b\"/>\n  <joint name=\"j\" type=\"continuous\">\n    <parent "
+                       "link=\"a\"/><child link=\"b\"/>\n  </joint>\n</robot>\n";
+    axyb_robot_model m;
+    axyb_error err;
+    assert_int_equal(axyb_urdf_parse(good, strlen(good), NULL, &m, &err), AXYB_OK);
+    const char *cut = "<robot name=\"r\">\n  <link name=\"\xE1\xE1";
+    assert_int_equal(axyb_urdf_parse(cut, strlen(cut), NULL, &m, &err), AXYB_EPARSE);
+    assert_non_null(strstr(err.message, "not UTF-8: byte 0xE1 at column 15"));
+    assert_int_equal(err.line, 2);
+    const char *stray = "<robot name=\"\xA9\"/>\n";
+    assert_int_equal(axyb_urdf_parse(stray, strlen(stray), NULL, &m, &err), AXYB_EPARSE);
+    assert_non_null(strstr(err.message, "byte 0xA9 at column 14"));
+    const char *overlong = "<robot name=\"\xC0\xAF\"/>\n";
+    assert_int_equal(axyb_urdf_parse(overlong, strlen(overlong), NULL, &m, &err), AXYB_EPARSE);
+}
+
 /* tools/solve/models/{ur5e,ur10e,panda}.ini (metres) read for mm data equal the built-ins. */
 static void shipped_ini_models(void **state)
 {
@@ -731,6 +754,7 @@ int main(void)
         cmocka_unit_test(urdf_writer_round_trip),
         cmocka_unit_test(shipped_ini_models),
         cmocka_unit_test(long_joint_name),
+        cmocka_unit_test(not_utf8),
         cmocka_unit_test(ros_ur_urdf),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

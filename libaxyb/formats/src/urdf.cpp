@@ -131,10 +131,60 @@ axyb_status check_tree(TiXmlDocument &xml, axyb_error *err)
     return AXYB_OK;
 }
 
+// Offset of the first byte that does not start a well-formed UTF-8 sequence (RFC 3629: no
+// overlong forms, no surrogates, nothing above U+10FFFF), or len. TinyXML 2.6.2 steps over a
+// multi-byte character by its lead byte's length without looking for the terminator, so a
+// sequence cut short at the end of the text made it read past the buffer (found by fuzz_urdf):
+// a URDF must be UTF-8, and anything else is refused before TinyXML sees it.
+size_t utf8_invalid(const unsigned char *p, size_t len)
+{
+    size_t i = 0;
+    while (i < len) {
+        const unsigned c = p[i];
+        size_t n;
+        unsigned lo = 0x80, hi = 0xBF; // the range of the second byte
+        if (c < 0x80) {
+            ++i;
+            continue;
+        } else if (c >= 0xC2 && c <= 0xDF)
+            n = 1;
+        else if (c >= 0xE0 && c <= 0xEF) {
+            n = 2;
+            lo = c == 0xE0 ? 0xA0 : 0x80;
+            hi = c == 0xED ? 0x9F : 0xBF;
+        } else if (c >= 0xF0 && c <= 0xF4) {
+            n = 3;
+            lo = c == 0xF0 ? 0x90 : 0x80;
+            hi = c == 0xF4 ? 0x8F : 0xBF;
+        } else
+            return i;
+        if (len - i <= n || p[i + 1] < lo || p[i + 1] > hi)
+            return i;
+        for (size_t k = 2; k <= n; ++k)
+            if ((p[i + k] & 0xC0) != 0x80)
+                return i;
+        i += n + 1;
+    }
+    return len;
+}
+
 axyb_status load(const char *text, size_t len, Document &doc, axyb_error *err)
 {
     if (std::memchr(text, '\0', len) != nullptr)
         return axyb_fmt_error(err, AXYB_EPARSE, 0, -1, "NUL byte in the URDF: not a text file");
+    const size_t bad = utf8_invalid(reinterpret_cast<const unsigned char *>(text), len);
+    if (bad < len) {
+        int line = 1, col = 1;
+        for (size_t i = 0; i < bad; ++i, ++col)
+            if (text[i] == '\n') {
+                ++line;
+                col = 0;
+            }
+        return axyb_fmt_error(err, AXYB_EPARSE, line, -1,
+                              "not UTF-8: byte 0x%02X at column %d does not start a well-formed "
+                              "UTF-8 character (a URDF must be UTF-8)",
+                              static_cast<unsigned char>(text[bad]), col);
+    }
     std::string s(text, len);
     // The encoding urdfdom parses with (TinyXML's default), so that both read the same tree.
     doc.xml.Parse(s.c_str(), nullptr, TIXML_DEFAULT_ENCODING);
