@@ -38,6 +38,7 @@ struct continuous {
     int busy; /* the job below is the worker's until it clears this */
     int done; /* result holds a finished solve not yet taken */
     int quit;
+    int stop_job; /* the running solve is to stop (a reconfiguration replaces its arrays) */
     axyb_stream_pose *job_t;
     axyb_stream_joints *job_j;
     size_t job_nt, job_nj, job_cap_t, job_cap_j;
@@ -102,6 +103,17 @@ static void ring_copy(const ring *r, void *out)
     memcpy((char *)out + first * r->size, r->items, (r->n - first) * r->size);
 }
 
+/* axyb_stream_options.cancel: polled by the solve between its steps, on the worker. A stop or a
+ * reconfiguration then waits a fraction of a solve, not a whole one (seconds for a long window). */
+static int worker_cancel(void *user)
+{
+    continuous *c = user;
+    pthread_mutex_lock(&c->mu);
+    int stop = c->quit || c->stop_job;
+    pthread_mutex_unlock(&c->mu);
+    return stop;
+}
+
 static void *worker(void *arg)
 {
     continuous *c = arg;
@@ -131,9 +143,11 @@ static void *worker(void *arg)
                      e.message);
         pthread_mutex_lock(&c->mu);
         res.copy_ms = c->job_copy_ms;
-        c->result = res;
         c->busy = 0;
-        c->done = 1;
+        if (res.status != AXYB_ECANCELLED) { /* a cancelled solve has no result to take */
+            c->result = res;
+            c->done = 1;
+        }
     }
     pthread_mutex_unlock(&c->mu);
     return NULL;
@@ -231,14 +245,17 @@ int continuous_configure(continuous *c, const config *cfg, char *err, size_t err
 {
     size_t cap = capacity(cfg);
     if (cap != c->tracker.cap || cfg->model.joints != c->model.joints) {
-        /* The worker may be reading the job arrays: wait for it before replacing them. */
+        /* The worker may be reading the job arrays: stop its solve and wait before replacing them.
+         */
         pthread_mutex_lock(&c->mu);
+        c->stop_job = 1;
         while (c->busy) {
             pthread_mutex_unlock(&c->mu);
             struct timespec ts = {0, 1000000};
             nanosleep(&ts, NULL);
             pthread_mutex_lock(&c->mu);
         }
+        c->stop_job = 0;
         ring ot = c->tracker, oj = c->joints;
         axyb_stream_pose *jt = c->job_t;
         axyb_stream_joints *jj = c->job_j;
@@ -316,6 +333,8 @@ int continuous_tick(continuous *c, int64_t now)
     c->job_nj = c->joints.n;
     c->job_model = c->model;
     c->job_opt = c->opt;
+    c->job_opt.cancel = worker_cancel;
+    c->job_opt.cancel_user = c;
     c->job_copy_ms = (now_us(CLOCK_MONOTONIC) - t0) / 1e3;
     c->added_at_job = c->added;
     c->busy = 1;

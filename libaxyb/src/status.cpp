@@ -22,6 +22,8 @@ extern "C" const char *axyb_status_name(axyb_status status)
         return "out-of-memory";
     case AXYB_EPARSE:
         return "parse-error";
+    case AXYB_ECANCELLED:
+        return "cancelled";
     }
     return "unknown";
 }

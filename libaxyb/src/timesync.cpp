@@ -548,6 +548,15 @@ Linearised linearise(const axyb_robot_model *model, const axyb_stream_pose *tr,
     return L;
 }
 
+// The caller's cancel callback (axyb_stream_options.cancel), polled between steps.
+bool cancelled(const axyb_stream_options *opt, axyb_error *err, const char *where)
+{
+    if (opt->cancel == nullptr || opt->cancel(opt->cancel_user) == 0)
+        return false;
+    set_error(err, AXYB_ECANCELLED, -1, "time-offset solve cancelled by the caller (%s)", where);
+    return true;
+}
+
 axyb_status refine_offset(const axyb_robot_model *model, const axyb_stream_pose *tr, size_t nt,
                           const axyb_stream_joints *js, size_t nj, const axyb_stream_options *opt,
                           Fine *f, axyb_error *err)
@@ -563,6 +572,8 @@ axyb_status refine_offset(const axyb_robot_model *model, const axyb_stream_pose 
     const int maxit = opt->max_iterations > 0 ? opt->max_iterations : 20;
     Linearised L;
     for (int it = 0; it < maxit; ++it) {
+        if (cancelled(opt, err, "joint refinement"))
+            return AXYB_ECANCELLED;
         axyb_status s = select(model, tr, nt, js, nj, f->delta_ms, opt, edge, &sel, nullptr, err);
         if (s != AXYB_OK)
             return s;
@@ -817,6 +828,8 @@ axyb_status axyb_stream_solve(const axyb_robot_model *model, const axyb_stream_p
         out->coarse_ms = c;
         out->coarse_peak = peak;
         out->tracker_late_ms = c;
+        if (cancelled(opt, err, "after the cross-correlation"))
+            return AXYB_ECANCELLED;
         std::vector<axyb_residual> res;
         // The ML solve at the coarse offset starts the joint refinement.
         s = solve_at(model, tracker, nt, joints, nj, c, opt, out, &res, err);
@@ -837,6 +850,8 @@ axyb_status axyb_stream_solve(const axyb_robot_model *model, const axyb_stream_p
             out->tracker_late_ms = f.delta_ms;
             out->std_ms = f.std_ms;
             out->iterations = f.iterations;
+            if (cancelled(opt, err, "before the last solve"))
+                return AXYB_ECANCELLED;
             s = solve_at(model, tracker, nt, joints, nj, f.delta_ms, opt, out, &res, err);
             if (s != AXYB_OK)
                 return s;

@@ -131,6 +131,9 @@ void raise_status(const axyb_error &err, const std::string &prefix, const axyb_d
     case AXYB_ENOCONVERGE:
         e = exception_class("ConvergenceError")(message);
         break;
+    case AXYB_ECANCELLED: // no Python call takes a cancel callback: here only for completeness
+        e = exception_class("Error")(message);
+        break;
     default: // EINPUT, EPARSE, EINVAL: the caller's data or arguments
         e = exception_class("InputError")(message);
         e.attr("index") = err.index >= 0 ? py::object(py::int_(err.index)) : py::object(py::none());

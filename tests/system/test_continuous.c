@@ -14,6 +14,7 @@
  * stations, is what is published in the end, with the offset. */
 #include <math.h>
 #include <setjmp.h>
+#include <signal.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -86,16 +87,31 @@ static void pump(lcm_t *lcm, double seconds)
         lcm_handle_timeout(lcm, 100);
 }
 
-static char *read_text(const char *path)
+/* The file into buf (a failed assertion after it then leaks nothing); buf, or NULL. */
+static char *read_text(const char *path, char *buf, size_t cap)
 {
     FILE *f = fopen(path, "rb");
     if (!f)
         return NULL;
-    char *t = calloc(1, 1 << 16);
-    size_t n = fread(t, 1, (1 << 16) - 1, f);
-    t[n] = '\0';
+    size_t n = fread(buf, 1, cap - 1, f);
+    buf[n] = '\0';
     fclose(f);
-    return t;
+    return buf;
+}
+
+/* SIGTERM, listening until axybd has exited: whatever it publishes before it exits is seen (a
+ * solve that ends at the stop is published and written to calibration.json in one step). */
+static int stop_listening(lcm_t *lcm, pid_t pid, double timeout_s)
+{
+    kill(pid, SIGTERM);
+    for (double t = 0; t < timeout_s; t += 0.05) {
+        lcm_handle_timeout(lcm, 50);
+        int rc = sys_wait(pid, 0);
+        if (rc != -2)
+            return rc;
+    }
+    sys_stop(pid, 1.0); /* then SIGKILL */
+    return -1;          /* not stopped in time */
 }
 
 static void run(int mode)
@@ -170,7 +186,7 @@ static void run(int mode)
     for (int i = 0; i < 150 && continuous && s.calibrations == before; i++)
         pump(lcm, 0.1);
     pump(lcm, 1.5); /* a status after it */
-    int daemon_rc = sys_stop(daemon, 10.0);
+    int daemon_rc = stop_listening(lcm, daemon, 10.0);
     axyb_calibration_t_unsubscribe(lcm, sc);
     axyb_daemon_status_t_unsubscribe(lcm, ss);
     lcm_destroy(lcm);
@@ -205,7 +221,8 @@ static void run(int mode)
 
     char path[700];
     snprintf(path, sizeof path, "%s/calibration.json", dir);
-    char *json = read_text(path);
+    static char text[1 << 16];
+    const char *json = read_text(path, text, sizeof text);
     assert_non_null(json);
     if (continuous) {
         assert_true(c->has_time_offset);
@@ -249,7 +266,6 @@ static void run(int mode)
     sys_errors(&ftool, &s.tool, &d[0], &d[1]);
     sys_errors(&fbase, &s.base, &d[2], &d[3]);
     assert_true(d[0] < 1e-4 && d[2] < 1e-4 && d[1] < 1e-5 && d[3] < 1e-5);
-    free(json);
 }
 
 static void test_mode(void **state)

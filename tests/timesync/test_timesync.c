@@ -112,6 +112,56 @@ static void test_ignoring_offset_is_worse(void **state)
     streamsim_free(&s);
 }
 
+/* The cancel callback: polled at least at the cross-correlation and at every Gauss-Newton
+ * iteration; a nonzero answer at its k-th call stops the solve with AXYB_ECANCELLED, naming the
+ * step; one that never says stop changes nothing. */
+typedef struct cancel_count {
+    int calls, stop_at;
+} cancel_count;
+
+static int cancel_after(void *user)
+{
+    cancel_count *c = user;
+    return ++c->calls >= c->stop_at;
+}
+
+static void test_cancel(void **state)
+{
+    (void)state;
+    streamsim_config cfg = base_config(23.0);
+    cfg.seconds = 6.0;
+    streamsim s;
+    assert_int_equal(streamsim_make(&cfg, &s), 0);
+    axyb_stream_options opt;
+    axyb_stream_options_default(&opt);
+    axyb_stream_result plain, out;
+    axyb_error err;
+    assert_int_equal(
+        axyb_stream_solve(&s.model, s.tracker, s.nt, s.joints, s.nj, &opt, &plain, NULL, 0, &err),
+        AXYB_OK);
+
+    cancel_count never = {0, 1 << 30};
+    opt.cancel = cancel_after;
+    opt.cancel_user = &never;
+    assert_int_equal(
+        axyb_stream_solve(&s.model, s.tracker, s.nt, s.joints, s.nj, &opt, &out, NULL, 0, &err),
+        AXYB_OK);
+    assert_true(never.calls >= 2 + plain.iterations); /* after the correlation, per iteration */
+    assert_true(out.tracker_late_ms == plain.tracker_late_ms);
+
+    for (int k = 1; k <= never.calls; ++k) {
+        cancel_count at = {0, k};
+        opt.cancel_user = &at;
+        axyb_status st =
+            axyb_stream_solve(&s.model, s.tracker, s.nt, s.joints, s.nj, &opt, &out, NULL, 0, &err);
+        assert_int_equal(st, AXYB_ECANCELLED);
+        assert_int_equal(at.calls, k); /* stopped at once */
+        assert_non_null(strstr(err.message, "cancelled"));
+    }
+    assert_string_equal(axyb_status_name(AXYB_ECANCELLED), "cancelled");
+    streamsim_free(&s);
+}
+
 /* q = a + b t + c t^2 on a non-uniform grid: the cubic Hermite with three-point derivatives
  * reproduces it exactly between the knots (an independent formula, not the library's). */
 static void test_interpolation_exact_for_quadratics(void **state)
@@ -331,6 +381,7 @@ int main(void)
         cmocka_unit_test(test_bad_input_named),
         cmocka_unit_test(test_pair_selection),
         cmocka_unit_test(test_single_axis_degenerate),
+        cmocka_unit_test(test_cancel),
         cmocka_unit_test(test_ignoring_offset_is_worse),
         cmocka_unit_test(test_offsets_recovered),
     };

@@ -13,7 +13,8 @@ typedef enum axyb_status {
     AXYB_EDEGENERATE = 3, /* the data cannot determine X and Y; the message names the condition */
     AXYB_ENOCONVERGE = 4, /* iterative refinement did not converge */
     AXYB_ENOMEM = 5,      /* allocation failed inside the library */
-    AXYB_EPARSE = 6       /* text format: the message and line say what and where */
+    AXYB_EPARSE = 6,      /* text format: the message and line say what and where */
+    AXYB_ECANCELLED = 7   /* the caller's cancel callback asked a long call to stop */
 } axyb_status;
 
 /* Filled by every call that fails (and cleared by those that succeed). `index` names the pair

@@ -72,6 +72,12 @@ typedef struct axyb_stream_options {
     int max_iterations;     /* Gauss-Newton iterations of the fine step (default 20) */
     int refine;             /* 0: coarse offset only, no joint refinement (default 1) */
     axyb_options solve;     /* the solve at the offset (axyb_options_default) */
+    /* Optional: polled between the solve's steps (the cross-correlation, every Gauss-Newton
+     * iteration, each solve at an offset; well under a tenth of the call apart). A nonzero return
+     * stops the call with AXYB_ECANCELLED: a daemon told to stop or reconfigure need not wait
+     * seconds for a solve of a long window. Called on the solving thread. */
+    int (*cancel)(void *user);
+    void *cancel_user;
 } axyb_stream_options;
 
 void axyb_stream_options_default(axyb_stream_options *opt);
