@@ -60,12 +60,14 @@ static void usage(FILE *f)
 {
     simcell_config d;
     simcell_config_default(&d);
-    fprintf(f,
-            "Usage: axyb-sim-cell [OPTION...]\n"
-            "Publishes a simulated robot cell on LCM: joint states of a PUMA 560 moving through\n"
-            "a plan of stations, and the tracker's poses of its tool, A = BASE * FK(q) * TOOL.\n"
-            "Messages are paced by the real clock and stamped with CLOCK_REALTIME (utime, us).\n"
-            "\n");
+    fprintf(
+        f,
+        "Usage: axyb-sim-cell [OPTION...]\n"
+        "Publishes a simulated robot cell on LCM: joint states of a PUMA 560 moving through\n"
+        "a plan of stations, and the tracker's poses of its tool, A = BASE * FK(q) * TOOL.\n"
+        "Messages are paced by the real clock; each stream is stamped with CLOCK_REALTIME (utime,\n"
+        "us) at its own fixed period, as a device clock would, however late it is published.\n"
+        "\n");
     simcell_options_help(f, SIMCELL_OPT_TRUTH | SIMCELL_OPT_PLAN);
     /* The true robot (issue 14: a perturbed model against axybd's nominal one). */
     fputs("  --model MODEL       the true robot: a built-in name, an INI model or a URDF\n"
@@ -317,23 +319,27 @@ static int run(const options *o, simcell *cell, lcm_t *lcm, int sigfd)
                         k == o->cell.hidden_station ? " (target hidden)" : "");
             last_station = k;
         }
+        /* Each stream samples at its own fixed period, as a device clock does: a sample is
+         * stamped (and shows the cell) at the latest slot due, not when a late wake-up gets to
+         * publish it. Missed slots are skipped rather than burst to catch up. Stamps taken at
+         * publish time bunched up under load and, with --jitter-ms, came out of order: axybd
+         * then rightly saw "another publisher". */
         if (now >= next_j) {
-            simcell_joints(cell, t, utime, &js);
+            int64_t slot = next_j + (now - next_j) / jp * jp, lag = now - slot;
+            simcell_joints(cell, fmax(0.0, t - o->speed * (double)lag * 1e-9), utime - lag / 1000,
+                           &js);
             publish_joints(lcm, o->joints_channel, &js, o->key_file ? &o->key : NULL);
-            /* Skip missed periods rather than bursting to catch up. */
-            do
-                next_j += jp;
-            while (next_j <= now);
+            next_j = slot + jp;
         }
         if (now >= next_t) {
+            int64_t slot = next_t + (now - next_t) / tp * tp, lag = now - slot;
+            double ts_t = fmax(0.0, t - o->speed * (double)lag * 1e-9);
             int was = simcell_bumped(cell);
-            simcell_tracker_offset(cell, t, utime, o->speed, &ts);
+            simcell_tracker_offset(cell, ts_t, utime - lag / 1000, o->speed, &ts);
             if (!was && simcell_bumped(cell) && !o->quiet)
-                print_bumped(&o->cell, t);
+                print_bumped(&o->cell, ts_t);
             publish_tracker(lcm, o->tracker_channel, &ts, o->key_file ? &o->key : NULL);
-            do
-                next_t += tp;
-            while (next_t <= now);
+            next_t = slot + tp;
         }
     }
 }
