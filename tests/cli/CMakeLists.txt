@@ -1,5 +1,6 @@
-# axyb-solve, the real binary, driven through posix_spawn. Two CTest entries from one program:
-# test_cli (usage, errors, linear methods) and test_cli_refined (auto/ml, issue 3).
+# axyb-solve, the real binary, spawned as a child process (tests/test_spawn.h). Two CTest
+# entries from one program: test_cli (usage, errors, linear methods) and test_cli_refined
+# (auto/ml, issue 3).
 axyb_add_test(NAME test_cli SOURCES test_cli.c
               LIBS axyb_formats axyb PkgConfig::JANSSON m LABELS cli TIMEOUT 120)
 target_compile_definitions(test_cli PRIVATE AXYB_SOLVE_BIN="$<TARGET_FILE:axyb-solve>")

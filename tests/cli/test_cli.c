@@ -1,4 +1,4 @@
-/* axyb-solve driven as a user drives it: the real binary, spawned with posix_spawn on temporary
+/* axyb-solve driven as a user drives it: the real binary, spawned (tests/test_spawn.h) on temporary
  * files, exit codes, FILE:LINE messages on stderr, and the JSON on stdout checked against the
  * example cell's truth (PUMA 560 of Table I, BASE/TOOL of eq. 41).
  *
@@ -8,7 +8,6 @@
 #include <fcntl.h>
 #include <math.h>
 #include <setjmp.h>
-#include <spawn.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -24,6 +23,8 @@
 
 #include <cmocka.h>
 #include <jansson.h>
+
+#include "test_spawn.h"
 
 #include "axyb/axyb.h"
 #include "axyb/formats.h"
@@ -83,15 +84,9 @@ static run_result run_solve(const cli_fixture *fx, const char *stdin_path, ...)
     char out_path[128], err_path[128];
     snprintf(out_path, sizeof out_path, "%s/stdout", fx->dir);
     snprintf(err_path, sizeof err_path, "%s/stderr", fx->dir);
-    posix_spawn_file_actions_t fa;
-    assert_int_equal(posix_spawn_file_actions_init(&fa), 0);
-    posix_spawn_file_actions_addopen(&fa, 0, stdin_path ? stdin_path : "/dev/null", O_RDONLY, 0);
-    posix_spawn_file_actions_addopen(&fa, 1, out_path, O_WRONLY | O_CREAT | O_TRUNC, 0600);
-    posix_spawn_file_actions_addopen(&fa, 2, err_path, O_WRONLY | O_CREAT | O_TRUNC, 0600);
-    pid_t pid;
-    int rc = posix_spawn(&pid, AXYB_SOLVE_BIN, &fa, NULL, (char *const *)argv, environ);
-    posix_spawn_file_actions_destroy(&fa);
-    assert_int_equal(rc, 0);
+    pid_t pid = test_spawn_files(AXYB_SOLVE_BIN, (char *const *)argv, environ, stdin_path, out_path,
+                                 err_path);
+    assert_true(pid > 0);
     int ws;
     assert_int_equal(waitpid(pid, &ws, 0), pid);
     run_result r = {WIFEXITED(ws) ? WEXITSTATUS(ws) : -1, slurp(out_path), slurp(err_path)};
@@ -624,9 +619,11 @@ static capped_run run_capped(const cli_fixture *fx, const char *stdin_path, cons
     int pfd[2] = {-1, -1};
     if (feed != NULL)
         assert_int_equal(pipe(pfd), 0);
+    const pid_t parent = getpid();
     pid_t pid = fork();
     assert_true(pid >= 0);
     if (pid == 0) {
+        test_die_with_parent(parent);
         int in = feed != NULL ? pfd[0] : open(stdin_path, O_RDONLY);
         int out = open(out_path, O_WRONLY | O_CREAT | O_TRUNC, 0600);
         int err = open(err_path, O_WRONLY | O_CREAT | O_TRUNC, 0600);

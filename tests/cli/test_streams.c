@@ -11,7 +11,6 @@
 #include <math.h>
 #include <setjmp.h>
 #include <signal.h>
-#include <spawn.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdio.h>
@@ -24,6 +23,8 @@
 #include <cmocka.h>
 #include <jansson.h>
 #include <lcm/lcm.h>
+
+#include "test_spawn.h"
 
 #include "axyb_joint_state_t.h"
 #include "axyb_tracker_pose_t.h"
@@ -68,14 +69,7 @@ static const char *path_in(const char *name)
 
 static pid_t spawn(char **argv, const char *out, const char *err)
 {
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 1, out, O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_addopen(&fa, 2, err, O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    pid_t pid = 0;
-    int rc = posix_spawn(&pid, argv[0], &fa, NULL, argv, environ);
-    posix_spawn_file_actions_destroy(&fa);
-    return rc == 0 ? pid : -1;
+    return test_spawn_files(argv[0], argv, environ, NULL, out, err);
 }
 
 /* Runs argv (NULL-terminated) to its end, 60 s at most. */

@@ -43,7 +43,7 @@ add_dependencies(daemon_commands axyb-command)
 axyb_add_test(NAME daemon_check_config SOURCES test_check_config.c LABELS daemon TIMEOUT 90)
 add_dependencies(daemon_check_config axybd)
 
-# The unreadable state directory: axybd dropped to nobody:nogroup by setpriv (util-linux).
+# The unreadable state directory: axybd dropped to nobody:nogroup (harness.c h_spawn_as).
 axyb_add_test(NAME daemon_state_perm SOURCES test_state_perm.c LIBS axybd_harness axybd_core
               LABELS daemon TIMEOUT 60)
 add_dependencies(daemon_state_perm axybd)

@@ -2,10 +2,13 @@
 #include "harness.h"
 
 #include "test_lcm_url.h"
+#include "test_spawn.h"
 
 #include <errno.h>
 #include <fcntl.h>
+#include <grp.h>
 #include <math.h>
+#include <pwd.h>
 #include <setjmp.h>
 #include <signal.h>
 #include <stdarg.h>
@@ -13,7 +16,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/prctl.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <time.h>
@@ -120,9 +122,7 @@ void h_spawn(harness *h, const char *const *env)
     if (pid == 0) {
         /* A failed assertion leaves the test without its cleanup: the daemon dies with the test
          * process instead of living on, holding ctest's pipe and answering the next run's port. */
-        prctl(PR_SET_PDEATHSIG, SIGKILL);
-        if (getppid() != parent)
-            _exit(127);
+        test_die_with_parent(parent);
         int fd = open(h->log, O_WRONLY | O_CREAT | O_APPEND, 0644);
         if (fd >= 0) {
             dup2(fd, 2);
@@ -263,6 +263,15 @@ void h_station(harness *h, int k, double dwell_s, double move_s, double rate)
 
 void h_spawn_as(harness *h, const char *const *env, const char *user, const char *group)
 {
+    /* The credentials are changed here rather than by setpriv: a change of credentials clears
+     * the parent-death signal, so it is asked for after them, in axybd's own process. */
+    const struct passwd *pw = getpwnam(user);
+    const struct group *gr = getgrnam(group);
+    assert_non_null(pw);
+    assert_non_null(gr);
+    const uid_t uid = pw->pw_uid;
+    const gid_t gid = gr->gr_gid;
+    const pid_t parent = getpid();
     pid_t pid = fork();
     assert_true(pid >= 0);
     if (pid == 0) {
@@ -273,11 +282,12 @@ void h_spawn_as(harness *h, const char *const *env, const char *user, const char
         }
         for (int i = 0; env && env[i]; i++)
             putenv((char *)env[i]);
-        char reuid[96], regid[96];
-        snprintf(reuid, sizeof reuid, "--reuid=%s", user);
-        snprintf(regid, sizeof regid, "--regid=%s", group);
-        execlp("setpriv", "setpriv", reuid, regid, "--clear-groups",
-               AXYB_BINARY_DIR "/daemon/axybd", "--config", h->conf, (char *)NULL);
+        /* As setpriv --reuid --regid --clear-groups: no supplementary groups, then the group,
+         * then the user (real and effective), each checked. */
+        if (setgroups(0, NULL) != 0 || setregid(gid, gid) != 0 || setreuid(uid, uid) != 0)
+            _exit(126);
+        test_die_with_parent(parent);
+        execl(AXYB_BINARY_DIR "/daemon/axybd", "axybd", "--config", h->conf, (char *)NULL);
         _exit(127);
     }
     h->pid = pid;

@@ -41,8 +41,9 @@ void h_init(harness *h, int port, const char *extra_config);
 void h_cleanup(harness *h);
 /* Starts axybd --config h->conf; env: NULL-terminated "K=V" list added to the environment. */
 void h_spawn(harness *h, const char *const *env);
-/* The same, run as user:group with no supplementary groups (setpriv): the tests run as root,
- * whom file permissions do not stop. */
+/* The same, run as user:group with no supplementary groups (as setpriv --reuid --regid
+ * --clear-groups would): the tests run as root, whom file permissions do not stop. Both die
+ * with the test (tests/test_spawn.h). */
 void h_spawn_as(harness *h, const char *const *env, const char *user, const char *group);
 /* Waits up to timeout_ms for axybd to exit by itself: its wait status, or -1 (still running). */
 int h_wait_exit(harness *h, int timeout_ms);

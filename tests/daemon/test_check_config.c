@@ -18,6 +18,8 @@
 
 #include <cmocka.h>
 
+#include "test_spawn.h"
+
 #define AXYBD AXYB_BINARY_DIR "/daemon/axybd"
 
 static char dir[64];
@@ -28,9 +30,11 @@ static int run(const char *mode, const char *conf, char *out, size_t out_len, do
 {
     char log[128];
     snprintf(log, sizeof log, "%s/out.txt", dir);
+    const pid_t parent = getpid();
     pid_t pid = fork();
     assert_true(pid >= 0);
     if (pid == 0) {
+        test_die_with_parent(parent);
         int fd = open(log, O_WRONLY | O_CREAT | O_TRUNC, 0644);
         if (fd < 0)
             _exit(126);

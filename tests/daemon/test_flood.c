@@ -24,6 +24,8 @@
 
 #include <cmocka.h>
 
+#include "test_spawn.h"
+
 #include "harness.h"
 
 #define PORT      7954
@@ -84,10 +86,12 @@ static double mono_s(void)
 /* A separate process publishing size-byte messages on channel as fast as it can for seconds. */
 static pid_t flooder(const char *url, const char *channel, size_t size, double seconds)
 {
+    const pid_t parent = getpid();
     pid_t pid = fork();
     assert_true(pid >= 0);
     if (pid > 0)
         return pid;
+    test_die_with_parent(parent);
     lcm_t *lcm = lcm_create(url);
     char *buf = malloc(size);
     if (lcm == NULL || buf == NULL)

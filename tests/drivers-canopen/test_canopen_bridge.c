@@ -20,6 +20,8 @@
 #include <jansson.h>
 #include <lcm/lcm.h>
 
+#include "test_spawn.h"
+
 #include "axyb_joint_state_t.h"
 #include "simcell.h"
 #include "test_lcm_url.h"
@@ -71,8 +73,10 @@ static int setup(void **state)
     if (fd < 0)
         return -1;
     close(fd);
+    const pid_t parent = getpid();
     pid_t pid = fork();
     if (pid == 0) {
+        test_die_with_parent(parent);
         execl(SIM, SIM, "--candump", log_path, "--seed", "3", "--joint-noise", "0", "--rate", "250",
               "--duration", "1", "--quiet", (char *)NULL);
         _exit(127);
@@ -109,9 +113,11 @@ static int run_bridge(const char *const *args, char *out, size_t out_len, char *
     int po[2], pe[2];
     assert_int_equal(pipe(po), 0);
     assert_int_equal(pipe(pe), 0);
+    const pid_t parent = getpid();
     pid_t pid = fork();
     assert_true(pid >= 0);
     if (pid == 0) {
+        test_die_with_parent(parent);
         dup2(po[1], 1);
         dup2(pe[1], 2);
         close(po[0]);

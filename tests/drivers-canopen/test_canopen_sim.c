@@ -17,6 +17,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "test_spawn.h"
+
 #include "canopen.h"
 #include "drvloop.h"
 #include "simcell.h"
@@ -58,9 +60,11 @@ static int teardown(void **state)
  * the child. Returns the pid. */
 static pid_t spawn(const char *const *args, int keep_fd, int close_fd)
 {
+    const pid_t parent = getpid();
     pid_t pid = fork();
     assert_true(pid >= 0);
     if (pid == 0) {
+        test_die_with_parent(parent);
         if (close_fd >= 0)
             close(close_fd);
         (void)keep_fd;

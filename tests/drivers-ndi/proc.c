@@ -5,12 +5,13 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
-#include <spawn.h>
 #include <stdio.h>
 #include <string.h>
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
+
+#include "test_spawn.h"
 
 extern char **environ;
 
@@ -33,15 +34,13 @@ int child_start(child *c, char *const argv[])
     memset(c, 0, sizeof *c);
     if (pipe2(p, O_CLOEXEC) != 0)
         return -1;
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_adddup2(&fa, p[1], 1);
-    int r = posix_spawn(&c->pid, argv[0], &fa, NULL, argv, environ);
-    posix_spawn_file_actions_destroy(&fa);
+    /* stdout into the pipe; the child dies with the test (test_spawn.h). */
+    c->pid = test_spawn(argv[0], argv, environ, -1, p[1], -1);
+    int e = errno;
     close(p[1]);
-    if (r != 0) {
+    if (c->pid < 0) {
         close(p[0]);
-        errno = r;
+        errno = e;
         return -1;
     }
     c->out = p[0];

@@ -5,7 +5,6 @@
 #include <fcntl.h>
 #include <math.h>
 #include <setjmp.h>
-#include <spawn.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdio.h>
@@ -16,6 +15,8 @@
 
 #include <cmocka.h>
 #include <jansson.h>
+
+#include "test_spawn.h"
 
 #include "axyb/formats.h"
 
@@ -61,14 +62,9 @@ static run_result run(const char *first, ...)
     char out_path[128], err_path[128];
     snprintf(out_path, sizeof out_path, "%s/stdout", dir);
     snprintf(err_path, sizeof err_path, "%s/stderr", dir);
-    posix_spawn_file_actions_t fa;
-    assert_int_equal(posix_spawn_file_actions_init(&fa), 0);
-    posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
-    posix_spawn_file_actions_addopen(&fa, 1, out_path, O_WRONLY | O_CREAT | O_TRUNC, 0600);
-    posix_spawn_file_actions_addopen(&fa, 2, err_path, O_WRONLY | O_CREAT | O_TRUNC, 0600);
-    pid_t pid;
-    assert_int_equal(posix_spawn(&pid, AXYB_SOLVE_BIN, &fa, NULL, (char *const *)argv, environ), 0);
-    posix_spawn_file_actions_destroy(&fa);
+    pid_t pid =
+        test_spawn_files(AXYB_SOLVE_BIN, (char *const *)argv, environ, NULL, out_path, err_path);
+    assert_true(pid > 0);
     int ws;
     assert_int_equal(waitpid(pid, &ws, 0), pid);
     run_result r = {WIFEXITED(ws) ? WEXITSTATUS(ws) : -1, slurp(out_path), slurp(err_path)};

@@ -45,6 +45,11 @@ foreach(s kinematics kinematics_off kinematics_urdf)
   math(EXPR i "${i} + 1")
 endforeach()
 
+# The children of a killed test die with it (tests/test_spawn.h, sys_spawn), test_spawn_death.c.
+axyb_add_test(NAME system_spawn_death SOURCES test_spawn_death.c syshelp.c
+              LIBS axyb_formats axyb_lcmtypes LABELS system TIMEOUT 60)
+add_dependencies(system_spawn_death axyb-sim-cell)
+
 # Issue 13's [station] mode: continuous (a 23 ms late tracker recovered with BASE and TOOL) and
 # stations said explicitly (unchanged by the late tracker), both (station pairs beside the
 # continuous solve, which is published), test_continuous.c.

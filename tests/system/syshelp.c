@@ -4,7 +4,6 @@
 #include <fcntl.h>
 #include <math.h>
 #include <signal.h>
-#include <spawn.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -16,6 +15,7 @@
 #include "axyb_calibration_t.h"
 #include "axyb_daemon_status_t.h"
 #include "test_lcm_url.h"
+#include "test_spawn.h"
 
 extern char **environ;
 
@@ -56,11 +56,17 @@ void sys_write_config(const char *path, const char *url, const char *state_dir, 
 
 pid_t sys_spawn(char *const argv[], const char *log_path, char *const env[])
 {
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 1, log_path, O_WRONLY | O_CREAT | O_APPEND, 0644);
-    posix_spawn_file_actions_adddup2(&fa, 1, 2);
-    posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
+    int log = open(log_path, O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+    int null = open("/dev/null", O_RDONLY | O_CLOEXEC);
+    if (log < 0 || null < 0) {
+        fprintf(stderr, "spawn %s: %s: %s\n", argv[0], log < 0 ? log_path : "/dev/null",
+                strerror(errno));
+        if (log >= 0)
+            close(log);
+        if (null >= 0)
+            close(null);
+        return -1;
+    }
     /* The child's environment: ours, minus what would redirect it, plus env. */
     size_t n = 0, extra = 0;
     while (environ[n])
@@ -76,20 +82,14 @@ pid_t sys_spawn(char *const argv[], const char *log_path, char *const env[])
     for (size_t i = 0; i < extra; i++)
         e[k++] = env[i];
     e[k] = NULL;
-    /* Signals blocked in the test must not stay blocked in the child. */
-    posix_spawnattr_t at;
-    posix_spawnattr_init(&at);
-    sigset_t none;
-    sigemptyset(&none);
-    posix_spawnattr_setsigmask(&at, &none);
-    posix_spawnattr_setflags(&at, POSIX_SPAWN_SETSIGMASK);
-    pid_t pid;
-    int rc = posix_spawn(&pid, argv[0], &fa, &at, argv, e);
-    posix_spawn_file_actions_destroy(&fa);
-    posix_spawnattr_destroy(&at);
+    /* Dies with the test (test_spawn.h), stdout and stderr appended to the log. */
+    pid_t pid = test_spawn(argv[0], argv, e, null, log, log);
+    int err = errno;
+    close(log);
+    close(null);
     free(e);
-    if (rc != 0) {
-        fprintf(stderr, "spawn %s: %s\n", argv[0], strerror(rc));
+    if (pid < 0) {
+        fprintf(stderr, "spawn %s: %s\n", argv[0], strerror(err));
         return -1;
     }
     return pid;

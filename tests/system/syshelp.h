@@ -21,7 +21,8 @@ void sys_tmpdir(const char *name, char *out, size_t len);
 void sys_write_config(const char *path, const char *url, const char *state_dir, const char *extra);
 
 /* Starts argv[0] (a path) with stdout and stderr appended to log_path; env entries
- * ("NAME=value", NULL-terminated, may be NULL) are added to the environment. */
+ * ("NAME=value", NULL-terminated, may be NULL) are added to the environment. The child dies
+ * with the test (SIGKILL, tests/test_spawn.h): a killed test leaves nothing running. */
 pid_t sys_spawn(char *const argv[], const char *log_path, char *const env[]);
 /* SIGTERM, then waits up to timeout_s (SIGKILL after that). Returns the exit status, or 128 +
  * signal number if it died by a signal, or -1 if it had to be killed. */
