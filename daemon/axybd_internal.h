@@ -32,9 +32,10 @@ typedef struct seen_command {
     uint8_t mac[AXYB_AUTH_MAC_BYTES];
 } seen_command;
 
-/* What set last_error: a save failure or an LCM failure is cleared once the condition is gone
- * (a later save succeeds, LCM delivers again); anything else stays until the next problem. */
-enum { ERR_OTHER = 0, ERR_SAVE = 1, ERR_LCM = 2 };
+/* What set last_error: a save failure, an LCM failure or a failed kinematic solve is cleared
+ * once the condition is gone (a later save succeeds, LCM delivers again, a later kinematic
+ * solve succeeds); anything else stays until the next problem. */
+enum { ERR_OTHER = 0, ERR_SAVE = 1, ERR_LCM = 2, ERR_KIN = 3 };
 
 typedef struct axybd {
     char config_path[4096];

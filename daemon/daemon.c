@@ -182,8 +182,14 @@ void daemon_solve(axybd *d, int force_publish)
         daemon_log("%s (%.1f ms)", msg, ms);
         policy_result r;
         policy_get_result(d->pol, &r);
-        if (r.kin_failed) /* the BASE/TOOL solve stands; say why the kinematic one did not */
+        if (r.kin_failed) { /* the BASE/TOOL solve stands; say why the kinematic one did not */
             daemon_set_error(d, "%s", r.diagnostics);
+            d->last_error_src = ERR_KIN;
+        } else if (r.kin != NULL) {
+            /* This run's kinematic solve succeeded (kin is the good solve's, and this run's
+             * solve is the good one): an earlier failure of it no longer holds. */
+            daemon_clear_error(d, ERR_KIN, "kinematic calibration solved");
+        }
         daemon_save_calibration(d);
         daemon_save_model(d);
     } else if (o == POLICY_NOT_READY) {

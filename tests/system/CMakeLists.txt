@@ -50,6 +50,12 @@ axyb_add_test(NAME system_spawn_death SOURCES test_spawn_death.c syshelp.c
               LIBS axyb_formats axyb_lcmtypes LABELS system TIMEOUT 60)
 add_dependencies(system_spawn_death axyb-sim-cell)
 
+# A failed kinematic solve's last_error clears once a later one succeeds (a 16-joint arm: too
+# few pairs for its 76 parameters at first), test_kin_error.c.
+axyb_add_test(NAME system_kinematics_error SOURCES test_kin_error.c syshelp.c
+              LIBS axyb_formats axyb_lcmtypes LABELS system TIMEOUT 90)
+add_dependencies(system_kinematics_error axybd axyb-sim-cell)
+
 # Issue 13's [station] mode: continuous (a 23 ms late tracker recovered with BASE and TOOL) and
 # stations said explicitly (unchanged by the late tracker), both (station pairs beside the
 # continuous solve, which is published), test_continuous.c.
