@@ -109,13 +109,18 @@ static void raise_drift(axybd *d, const policy_result *r, const axyb_drift_optio
         free(failing);
         return;
     }
-    if (archive_calibration(d, path, cal, sizeof cal) != 0)
-        daemon_log("drift: cannot move calibration.json to the archive (%s): left in place",
-                   strerror(errno));
     store_clear(d->store);
     for (int i = 0; i < n; i++)
         store_add(d->store, &failing[i]);
     free(failing);
+    /* pairs.json at once, before calibration.json goes: a restart in between must find either
+     * the old cell whole (its pairs and calibration) or the new one, never the archived pairs
+     * without their calibration (they would be solved again, the old cell taken for the new). */
+    if (store_save_restart(d->store, msg, sizeof msg) != 0)
+        daemon_log("drift: saving the pairs after the drift: %s (retried at the next pair)", msg);
+    if (archive_calibration(d, path, cal, sizeof cal) != 0)
+        daemon_log("drift: cannot move calibration.json to the archive (%s): left in place",
+                   strerror(errno));
     policy_forget(d->pol);
     w->active = 1;
     w->recalibration = 0;
@@ -203,6 +208,19 @@ char *drift_json(const axybd *d, char *json)
         return json; /* out of memory, or not an object: the calibration without the note */
     free(json);
     return out;
+}
+
+void drift_restore(axybd *d, const char *json, size_t len)
+{
+    json_error_t jerr;
+    json_t *root = json_loadb(json, len, 0, &jerr);
+    const json_t *text = json_object_get(root, "drift");
+    if (json_is_true(json_object_get(root, "recalibration")) && json_is_string(text)) {
+        d->drift.recalibration = 1;
+        snprintf(d->drift.text, sizeof d->drift.text, "%s", json_string_value(text));
+        daemon_log("state: calibration.json is a re-calibration after a drift (%s)", d->drift.text);
+    }
+    json_decref(root);
 }
 
 void drift_reset(axybd *d)

@@ -8,10 +8,12 @@
  * the failing stations become the first pairs of the new store, the old calibration is
  * forgotten, and status says "drift" until the solve of the post-drift pairs succeeds; that
  * calibration and every later one carry recalibration = true and the drift text (in
- * calibration_t and calibration.json) until a RESET. Part of the daemon proper (it uses struct
- * axybd: the store, the policy, last_error). */
+ * calibration_t and calibration.json) until a RESET, across restarts too (drift_restore). Part of
+ * the daemon proper (it uses struct axybd: the store, the policy, last_error). */
 #ifndef AXYBD_DRIFT_H
 #define AXYBD_DRIFT_H
+
+#include <stddef.h>
 
 struct axybd;
 
@@ -31,6 +33,10 @@ void drift_on_solved(struct axybd *d);
 /* calibration.json text with "recalibration" and "drift" added when they apply; takes json
  * (malloc'd, may be NULL) and returns the text to write (malloc'd, or json itself). */
 char *drift_json(const struct axybd *d, char *json);
+/* At start: calibration.json's text (parsed already as a calibration). Its re-calibration note
+ * (drift_json's keys) makes the watch's state a re-calibration after that drift again, so the
+ * calibrations published and saved after a restart still say so. */
+void drift_restore(struct axybd *d, const char *json, size_t len);
 /* RESET: forget the drift state (not the alarm count). */
 void drift_reset(struct axybd *d);
 

@@ -54,6 +54,8 @@ static int restore_calibration(axybd *d, int at_start)
     axyb_error e;
     if (axyb_calibration_parse(json, len, &tool, &base, &e) == AXYB_OK) {
         policy_restore(d->pol, &tool, &base);
+        if (at_start) /* on a reload the watch's state in memory is the current one */
+            drift_restore(d, json, len);
     } else if (at_start) {
         char kept[64], kmsg[512];
         if (store_keep_corrupt(d->state_dir, "calibration.json", kept, sizeof kept, kmsg,

@@ -464,6 +464,36 @@ int store_save(store *s, char *msg, size_t msg_len)
     return rc;
 }
 
+int store_save_restart(store *s, char *msg, size_t msg_len)
+{
+    char *text = store_to_json(s);
+    if (text == NULL) {
+        snprintf(msg, msg_len, "%s/%s: out of memory", s->dir, PAIRS_FILE);
+        return -1;
+    }
+    int rc = store_write_file(s->dir, PAIRS_FILE, text, strlen(text), 0, msg, msg_len);
+    free(text);
+    if (rc != 0)
+        return rc;
+    /* The .bak of the old history holds pairs that are archived now: a fallback to it (a
+     * pairs.json found corrupt at the next start) must not bring them back into the solves. */
+    char bak[4400];
+    snprintf(bak, sizeof bak, "%s/%s.bak", s->dir, PAIRS_FILE);
+    if (unlink(bak) != 0 && errno != ENOENT) {
+        snprintf(msg, msg_len, "%s: unlink: %s", bak, strerror(errno));
+        return -1;
+    }
+    int dfd = open(s->dir, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (dfd < 0 || fsync(dfd) != 0) {
+        snprintf(msg, msg_len, "%s: fsync: %s", s->dir, strerror(errno));
+        if (dfd >= 0)
+            close(dfd);
+        return -1;
+    }
+    close(dfd);
+    return 0;
+}
+
 /* Never over an earlier .corrupt: RENAME_NOREPLACE (or link + unlink where the file system lacks
  * it); the rename is made durable like a save. */
 int store_keep_corrupt(const char *dir, const char *name, char *kept, size_t kept_len, char *msg,

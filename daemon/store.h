@@ -36,6 +36,9 @@ int store_keep_corrupt(const char *dir, const char *name, char *kept, size_t kep
                        size_t msg_len);
 /* Saves pairs.json. 0 or -1 with msg. */
 int store_save(store *s, char *msg, size_t msg_len);
+/* Saves pairs.json as the start of a new history (the old one archived, store_archive): the
+ * previous generation is not kept as pairs.json.bak, and the .bak there is removed. 0 or -1. */
+int store_save_restart(store *s, char *msg, size_t msg_len);
 
 /* Appends; when full the oldest pair is dropped (returns 1 then, else 0). */
 int store_add(store *s, const station_pair *p);

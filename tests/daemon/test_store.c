@@ -195,6 +195,37 @@ static void test_save_reload_exact(void **state)
     store_destroy(r);
 }
 
+/* After an archive (a drift, drift.c), pairs.json starts a new history: no .bak of the archived
+ * pairs is left for a corrupt pairs.json to fall back to at the next start. */
+static void test_save_restart_drops_backup(void **state)
+{
+    (void)state;
+    char msg[512];
+    store *s = store_create(dir, 10);
+    for (int k = 0; k < 5; k++) {
+        station_pair p = make_pair(k);
+        store_add(s, &p);
+    }
+    assert_int_equal(store_save(s, msg, sizeof msg), 0);
+    assert_int_equal(store_save(s, msg, sizeof msg), 0);
+    assert_true(exists("pairs.json.bak"));
+    store_clear(s);
+    station_pair p = make_pair(7);
+    store_add(s, &p);
+    assert_int_equal(store_save_restart(s, msg, sizeof msg), 0);
+    assert_false(exists("pairs.json.bak"));
+    assert_false(exists("pairs.json.tmp"));
+    store_destroy(s);
+    store *r = store_create(dir, 10);
+    assert_int_equal(store_load(r, msg, sizeof msg), 0);
+    assert_int_equal(store_count(r), 1);
+    assert_memory_equal(store_get(r, 0)->q, p.q, sizeof p.q);
+    /* The next ordinary save keeps the new generation as .bak again. */
+    assert_int_equal(store_save(r, msg, sizeof msg), 0);
+    assert_true(exists("pairs.json.bak"));
+    store_destroy(r);
+}
+
 static void test_atomic_write_keeps_old_on_failure(void **state)
 {
     (void)state;
@@ -347,6 +378,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_bounded_add_drop, setup, teardown),
         cmocka_unit_test_setup_teardown(test_save_reload_exact, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_save_restart_drops_backup, setup, teardown),
         cmocka_unit_test_setup_teardown(test_archive_unique, setup, teardown),
         cmocka_unit_test_setup_teardown(test_atomic_write_keeps_old_on_failure, setup, teardown),
         cmocka_unit_test_setup_teardown(test_corrupt_file_falls_back, setup, teardown),

@@ -4,7 +4,8 @@
  * the bump (the archive holds the 6 steady pairs, none of them failing, and the 2 failing ones),
  * status must say "drift" and name the side, and the re-calibration from the stations after the
  * bump must carry recalibration = true and converge to the moved truth, computed here from the
- * bump's definition, not taken from the simulator. */
+ * bump's definition, not taken from the simulator. A restart of axybd on the same state
+ * directory must come back as that re-calibration (the note and the post-drift pairs only). */
 #include <dirent.h>
 #include <math.h>
 #include <setjmp.h>
@@ -275,6 +276,54 @@ static void test_drift(void **state)
     sys_errors(&ftool, &l.cal.tool, &d[0], &d[1]);
     sys_errors(&fbase, &l.cal.base, &d[2], &d[3]);
     assert_true(d[0] < 1e-4 && d[2] < 1e-4 && d[1] < 1e-5 && d[3] < 1e-5);
+
+    /* A restart with the same state directory comes back as the re-calibration it was: the
+     * same drift text, solved from the post-drift pairs only (the archived ones stay in the
+     * archive), and calibration.json rewritten with the note. */
+    sys_listener l2;
+    assert_int_equal(sys_listen(&l2, url), 0);
+    watch w2;
+    memset(&w2, 0, sizeof w2);
+    ss = axyb_daemon_status_t_subscribe(l2.lcm, "AXYB_STATUS", on_status, &w2);
+    cs = axyb_calibration_t_subscribe(l2.lcm, "AXYB_CALIBRATION", on_cal, &w2);
+    daemon = sys_spawn(daemon_argv, logd, NULL);
+    assert_true(daemon > 0);
+    sys_pump(&l2, 20.0, 1); /* the restart's solve of the kept pairs */
+    l2.status.received = 0;
+    for (int i = 0; i < 100 && l2.cal.received > 0 && l2.status.received == 0; i++)
+        sys_pump(&l2, 0.1, 0); /* and a status after it */
+    axyb_daemon_status_t_unsubscribe(l2.lcm, ss);
+    axyb_calibration_t_unsubscribe(l2.lcm, cs);
+    sys_unlisten(&l2);
+    daemon_rc = sys_stop(daemon, 10.0);
+    find_archive(dir, pairs_path, cal_path, sizeof pairs_path);
+    char adir[700];
+    snprintf(adir, sizeof adir, "%.600s/archive", dir);
+    int archives = 0;
+    DIR *ad = opendir(adir);
+    for (struct dirent *de; ad != NULL && (de = readdir(ad)) != NULL;)
+        archives += strncmp(de->d_name, "pairs-", 6) == 0;
+    if (ad != NULL)
+        closedir(ad);
+    printf("[%s] after the restart: %d calibrations, recalibration %d, %d pairs, \"%s\"; status "
+           "%s; %d pair archives; axybd rc %d\n",
+           S->name, l2.cal.received, w2.last_recal, l2.cal.num_pairs, w2.recal_text,
+           l2.status.state, archives, daemon_rc);
+    if (!(l2.cal.received > 0 && w2.last_recal && l2.cal.num_pairs == STATIONS - PRE))
+        sys_dump(logd);
+    assert_int_equal(daemon_rc, 0);
+    assert_true(l2.cal.received > 0);
+    assert_true(w2.last_recal);
+    assert_int_equal(w2.recal_received, l2.cal.received); /* every one of them says so */
+    assert_string_equal(w2.recal_text, w.recal_text);
+    assert_int_equal(l2.cal.num_pairs, STATIONS - PRE);
+    assert_string_equal(l2.status.state, "calibrated");
+    assert_int_equal(archives, 1);
+    text = read_text(json_path, &len);
+    assert_non_null(text);
+    assert_non_null(strstr(text, "\"recalibration\": true"));
+    assert_non_null(strstr(text, S->side));
+    free(text);
 }
 
 int main(void)
