@@ -69,6 +69,10 @@ struct station {
     int creep_active;
     int64_t creep_start, creep_end; /* first still sample, last still sample */
     int64_t creep_longest;          /* the longest of its still periods */
+    /* Gaps in the joint stream inside the episode: a dwell cut into pieces by lost samples goes
+     * on across them while the joints come back where they were (creep_q). */
+    int creep_gaps;
+    double creep_q[SAMPLE_MAX_JOINTS];
 
     /* A complete still window waiting for the tracker stream to reach its end. It outlives its
      * still period: the joints may well move on before a lagging tracker stream arrives. */
@@ -164,6 +168,8 @@ static void push_event(station *s, const station_event *ev)
             s->st.rejected_moved++;
         else if (ev->reason == STATION_REJECT_INTERLEAVED)
             s->st.rejected_interleaved++;
+        else if (ev->reason == STATION_REJECT_GAPS)
+            s->st.rejected_gaps++;
         else
             s->st.rejected_moving++;
         snprintf(s->st.last_rejection, sizeof s->st.last_rejection, "%s", ev->message);
@@ -387,14 +393,22 @@ static void creep_close(station *s)
 {
     if (s->creep_active && s->creep_end - s->creep_start >= us(s->prm.settle_s)) {
         char msg[160];
-        snprintf(msg, sizeof msg,
-                 "robot moved: joints crept for %.2f s, still for at most %.2f s at a time "
-                 "(settle_time %.2f s, joint_still %.4f deg)",
-                 (s->creep_end - s->creep_start) / 1e6, s->creep_longest / 1e6, s->prm.settle_s,
-                 s->prm.joint_still_rad * 180 / M_PI);
-        push_rejection(s, STATION_REJECT_MOVING, msg);
+        if (s->creep_gaps > 0)
+            snprintf(msg, sizeof msg,
+                     "joint samples missing: still for %.2f s, cut by %d gap%s of the joint "
+                     "stream into pieces of at most %.2f s (settle_time %.2f s)",
+                     (s->creep_end - s->creep_start) / 1e6, s->creep_gaps,
+                     s->creep_gaps == 1 ? "" : "s", s->creep_longest / 1e6, s->prm.settle_s);
+        else
+            snprintf(msg, sizeof msg,
+                     "robot moved: joints crept for %.2f s, still for at most %.2f s at a time "
+                     "(settle_time %.2f s, joint_still %.4f deg)",
+                     (s->creep_end - s->creep_start) / 1e6, s->creep_longest / 1e6, s->prm.settle_s,
+                     s->prm.joint_still_rad * 180 / M_PI);
+        push_rejection(s, s->creep_gaps > 0 ? STATION_REJECT_GAPS : STATION_REJECT_MOVING, msg);
     }
     s->creep_active = 0;
+    s->creep_gaps = 0;
 }
 
 /* The still period ends (the joints moved, or their stream had a gap). A period whose windows
@@ -408,19 +422,36 @@ static void still_end(station *s, int64_t last_still, int gap)
     int judged = s->captured || s->fail != STATION_REJECT_NONE ||
                  (s->pending && s->pend_period == s->period);
     int64_t len = last_still - s->cand_start;
+    if (!judged && len >= us(s->prm.settle_s) && s->prm.auto_detect) {
+        /* Still long enough for a window, but none was judged: the one window that may wait
+         * for the tracker was an earlier station's, still waiting when this one ended. */
+        char msg[160];
+        snprintf(msg, sizeof msg,
+                 "tracker late: still for %.2f s, ended while an earlier station's window still "
+                 "waited for the tracker stream (max_latency %.2f s)",
+                 len / 1e6, s->prm.max_latency_s);
+        push_rejection(s, STATION_REJECT_HIDDEN, msg);
+    }
     if (judged || len >= us(s->prm.settle_s) || !s->prm.auto_detect) {
         s->creep_active = 0; /* still long enough: not a creep (capture mode: not judged here) */
+        s->creep_gaps = 0;
     } else if (len >= (int64_t)llround(CREEP_MIN * us(s->prm.settle_s))) {
         if (!s->creep_active) {
             s->creep_active = 1;
             s->creep_start = s->cand_start;
             s->creep_longest = 0;
+            s->creep_gaps = 0;
         }
         s->creep_end = last_still;
         if (len > s->creep_longest)
             s->creep_longest = len;
-        if (gap)
-            creep_close(s);
+        if (gap) {
+            /* Nobody saw the joints during the gap: the episode goes on if they are found where
+             * they were after it (still_begin), and ends there otherwise. */
+            s->creep_gaps++;
+            for (int k = 0; k < s->num_joints; k++)
+                s->creep_q[k] = 0.5 * (s->cand_min[k] + s->cand_max[k]);
+        }
     } else {
         creep_close(s);
     }
@@ -436,6 +467,14 @@ static void still_end(station *s, int64_t last_still, int gap)
 
 static void still_begin(station *s, const jrec *j)
 {
+    if (s->creep_active && s->creep_gaps > 0) {
+        /* After a gap: the same pose continues the episode, another one ends it. */
+        for (int k = 0; k < s->num_joints; k++)
+            if (fabs(j->q[k] - s->creep_q[k]) > s->prm.joint_still_rad) {
+                creep_close(s);
+                break;
+            }
+    }
     s->cand_active = 1;
     s->cand_start = j->utime;
     s->try_start = j->utime;
@@ -500,6 +539,14 @@ static void rewind_stream(station *s, int tracker, int64_t utime)
         s->tlast = s->tcount ? s->tr[(s->thead + s->tcount - 1) % RING].utime : INT64_MIN;
         return;
     }
+    /* A station in progress (a window waiting, or the joints still for long enough to be one)
+     * is dropped with them: said and counted, not lost. */
+    if ((s->pending ||
+         (s->cand_active && !s->captured && s->jlast - s->cand_start >= us(s->prm.settle_s))) &&
+        s->prm.auto_detect)
+        push_rejection(s, STATION_REJECT_INTERLEAVED,
+                       "interleaved sources: the joint stream's publisher changed during the "
+                       "station (its samples were another publisher's)");
     while (s->jcount > 0 && s->jr[(s->jhead + s->jcount - 1) % RING].utime >= utime)
         s->jcount--;
     s->jlast = s->jcount ? s->jr[(s->jhead + s->jcount - 1) % RING].utime : INT64_MIN;
@@ -507,6 +554,7 @@ static void rewind_stream(station *s, int tracker, int64_t utime)
     s->captured = 0;
     s->fail = STATION_REJECT_NONE;
     s->creep_active = 0;
+    s->creep_gaps = 0;
     s->pending = 0;
     s->period++;
 }
@@ -659,8 +707,11 @@ void station_on_silence(station *s, double silent_s)
         return;
     /* The same rules as for a gap seen at the next sample, by the host clock instead: the still
      * period ends after half the settle time, a window stops waiting after max_latency. */
-    if (s->cand_active && silent_s > s->prm.settle_s / 2)
-        still_end(s, s->jlast, 1);
+    if (silent_s > s->prm.settle_s / 2) {
+        if (s->cand_active)
+            still_end(s, s->jlast, 1);
+        creep_close(s); /* no sample is coming to continue a run of still periods */
+    }
     if (silent_s >= s->prm.max_latency_s) {
         s->silent = 1;
         evaluate(s);

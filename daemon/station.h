@@ -11,6 +11,12 @@
  * few visible samples or too many dropouts; tracker moved: spread too large) is retried a quarter
  * window later while the joints stay still; a still period that ends without a pair is rejected
  * once, with the last reason. After a pair, the next station starts only once the joints move.
+ * No station vanishes unsaid: a still period long enough for a window that ended while the one
+ * waiting window was an earlier station's is rejected (tracker late); still periods too short
+ * for a window, one after the other, are one rejection once they span settle_s (the robot
+ * crept, or - across gaps of the joint stream after which the joints are where they were -
+ * its samples were lost: GAPS); a station in progress when the joint stream's publisher
+ * changes is rejected (interleaved).
  *
  * Within one stream, a sample that leads the host clock by more than max_future_s is dropped and
  * counted. Each stream has one accepted publisher (the first one heard): a sample from another
@@ -64,11 +70,12 @@ typedef struct station_pair {
 
 typedef enum station_reject {
     STATION_REJECT_NONE = 0,
-    STATION_REJECT_HIDDEN = 1,     /* too few visible tracker samples, or too many dropouts */
-    STATION_REJECT_MOVED = 2,      /* tracker spread too large while the joints were still */
-    STATION_REJECT_MOVING = 3,     /* capture command while the joints were not still */
-    STATION_REJECT_NO_DATA = 4,    /* capture command without joint samples */
-    STATION_REJECT_INTERLEAVED = 5 /* samples of a second publisher in the window */
+    STATION_REJECT_HIDDEN = 1,      /* too few visible tracker samples, or too many dropouts */
+    STATION_REJECT_MOVED = 2,       /* tracker spread too large while the joints were still */
+    STATION_REJECT_MOVING = 3,      /* capture command while the joints were not still */
+    STATION_REJECT_NO_DATA = 4,     /* capture command without joint samples */
+    STATION_REJECT_INTERLEAVED = 5, /* samples of a second publisher in the window */
+    STATION_REJECT_GAPS = 6         /* still long enough, but cut by gaps in the joint stream */
 } station_reject;
 
 typedef enum station_event_kind {
@@ -88,6 +95,7 @@ typedef struct station_stats {
     uint64_t pairs;
     uint64_t rejected;
     uint64_t rejected_hidden, rejected_moved, rejected_moving, rejected_interleaved;
+    uint64_t rejected_gaps;
     uint64_t interleaved_tracker, interleaved_joints; /* samples of a second publisher */
     uint64_t source_switches;   /* another publisher accepted after the first fell silent */
     char last_interleaved[160]; /* the stream, the reason, the figures */

@@ -6,6 +6,9 @@ endif()
 
 axyb_add_test(NAME daemon_config SOURCES test_config.c LIBS axybd_core LABELS daemon TIMEOUT 30)
 axyb_add_test(NAME daemon_station SOURCES test_station.c LIBS axybd_core LABELS daemon TIMEOUT 60)
+# Every station of the simulated cell's plan ends as a pair or a counted rejection.
+axyb_add_test(NAME daemon_station_plan SOURCES test_station_plan.c LIBS axybd_core axyb_simcell
+              LABELS daemon TIMEOUT 60)
 axyb_add_test(NAME daemon_store SOURCES test_store.c LIBS axybd_core LABELS daemon TIMEOUT 30)
 # The udpm input receiver against liblcm's sender: fragments, oversize, a full buffer.
 axyb_add_test(NAME daemon_lcmrx SOURCES test_lcmrx.c LIBS axybd_core LABELS daemon TIMEOUT 30)
