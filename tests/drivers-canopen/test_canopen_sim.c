@@ -24,6 +24,8 @@
 #include "simcell.h"
 #include "testutil.h"
 
+extern char **environ;
+
 #define SIM   AXYB_BINARY_DIR "/tools/sim-can/axyb-sim-can"
 #define SEED  "7"
 #define QUANT (M_PI / 1048576) /* half a count at 2^20 counts per revolution */
@@ -262,6 +264,86 @@ static void test_driver_as_sync_producer(void **state)
     close(sv[0]);
 }
 
+static char *slurp(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    assert_non_null(f);
+    fseek(f, 0, SEEK_END);
+    long n = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    char *t = malloc((size_t)n + 1);
+    assert_non_null(t);
+    size_t got = fread(t, 1, (size_t)n, f);
+    t[got] = '\0';
+    fclose(f);
+    return t;
+}
+
+/* Runs the simulator with args to its end, stdout and stderr into files; the exit status. */
+static int run_logged(char *const args[], const char *out, const char *err)
+{
+    pid_t pid = test_spawn_files(SIM, args, environ, NULL, out, err);
+    assert_true(pid > 0);
+    return wait_exit(pid);
+}
+
+/* The bump options of every simulator (simcell_option): a bump moves the tracker or the tool,
+ * so the joints' frames are the same with it as without; the simulator logs the bump and the
+ * truth after it (simcell_announce_bump), lists the options in --help, and refuses a
+ * malformed one with the shared message. */
+static void test_bump_options(void **state)
+{
+    (void)state;
+    char dir[] = "/tmp/axyb-sim-can-bump-XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    char plain[64], bumped[64], out[64], err[64];
+    snprintf(plain, sizeof plain, "%s/plain.log", dir);
+    snprintf(bumped, sizeof bumped, "%s/bumped.log", dir);
+    snprintf(out, sizeof out, "%s/stdout", dir);
+    snprintf(err, sizeof err, "%s/stderr", dir);
+    char *a[] = {SIM, "--candump", plain, "--seed", SEED, "--rate", "100", "--duration", "2", NULL};
+    assert_int_equal(run_logged(a, out, err), 0);
+    char *text = slurp(err);
+    assert_null(strstr(text, "bump"));
+    free(text);
+    char *b[] = {SIM,      "--candump", bumped,          "--seed",      SEED,
+                 "--rate", "100",       "--duration",    "2",           "--bump-at",
+                 "1",      "--bump",    "1,2,3,0,0,0.5", "--tool-bump", "0,0,1,0,0,0",
+                 NULL};
+    assert_int_equal(run_logged(b, out, err), 0);
+    text = slurp(err);
+    print_message("%s", text);
+    assert_non_null(strstr(text, "axyb-sim-can: bump at 1.0"));
+    assert_non_null(strstr(text, "BASE = base_in_world"));
+    free(text);
+    char *p = slurp(plain), *q = slurp(bumped);
+    assert_true(strlen(p) > 1000);
+    assert_string_equal(p, q);
+    free(p);
+    free(q);
+
+    char *h[] = {SIM, "--help", NULL};
+    assert_int_equal(run_logged(h, out, err), 0);
+    text = slurp(out);
+    assert_non_null(strstr(text, "--bump-at S"));
+    assert_non_null(strstr(text, "--bump X,Y,Z,RX,RY,RZ"));
+    assert_non_null(strstr(text, "--tool-bump X,Y,Z,RX,RY,RZ"));
+    free(text);
+    char *bad[] = {SIM, "--candump", plain, "--bump-at", "1", "--bump", "1,2,x,0,0,0", NULL};
+    assert_int_equal(run_logged(bad, out, err), 2);
+    text = slurp(err);
+    assert_non_null(strstr(text, "--bump: '1,2,x,0,0,0' is not x,y,z,rx,ry,rz"));
+    free(text);
+    char *nt[] = {SIM, "--candump", plain, "--bump", "1,2,3,0,0,0", NULL};
+    assert_int_equal(run_logged(nt, out, err), 1); /* as every simulator: simcell_create's */
+    text = slurp(err);
+    assert_non_null(strstr(text, "needs its time (--bump-at)"));
+    free(text);
+    char cmd[128];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    assert_int_equal(system(cmd), 0);
+}
+
 static void test_sim_errors(void **state)
 {
     (void)state;
@@ -299,6 +381,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_candump_log, setup, teardown),
         cmocka_unit_test_setup_teardown(test_driver_as_sync_producer, setup, teardown),
         cmocka_unit_test(test_sim_errors),
+        cmocka_unit_test(test_bump_options),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

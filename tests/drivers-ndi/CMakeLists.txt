@@ -2,7 +2,7 @@
 # real pseudo-terminals.
 axyb_add_test(NAME test_ndi_parse SOURCES test_ndi_parse.c LIBS axyb_driver_ndi LABELS drivers
               TIMEOUT 60)
-axyb_add_test(NAME test_ndi_driver SOURCES test_ndi_driver.c proc.c LIBS axyb_drivers
+axyb_add_test(NAME test_ndi_driver SOURCES test_ndi_driver.c proc.c LIBS axyb_drivers axyb_simcell
               LABELS drivers TIMEOUT 180)
 add_dependencies(test_ndi_driver axyb-sim-ndi)
 axyb_add_test(NAME test_ndi_bridge SOURCES test_ndi_bridge.c proc.c

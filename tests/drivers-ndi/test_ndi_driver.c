@@ -21,6 +21,7 @@
 #include "ndi.h"
 #include "ndi_serial.h"
 #include "proc.h"
+#include "simcell.h"
 
 typedef struct collect {
     int n, visible;
@@ -31,6 +32,8 @@ typedef struct collect {
     int64_t max_lag_us;
     int after_second_up; /* samples after the link came back */
     int ups, downs;
+    double pos_sum[3]; /* visible samples' positions, summed */
+    double last_q[4];  /* the last visible orientation */
 } collect;
 
 static int64_t realtime_us(void)
@@ -62,6 +65,9 @@ static void on_sample(void *user, const void *sample)
             nq += s->orientation[i] * s->orientation[i];
         if (fabs(nq - 1) > 1e-9)
             c->bad_quat++;
+        for (int i = 0; i < 3; i++)
+            c->pos_sum[i] += s->position[i];
+        memcpy(c->last_q, s->orientation, sizeof c->last_q);
         assert_string_equal(s->tracker_id, "ndi0");
     }
 }
@@ -320,6 +326,86 @@ static void test_absent_device_and_bad_options(void **state)
     assert_non_null(driver_find("ndi"));
 }
 
+/* --bump (shared with axyb-sim-cell, tools/sim/simcell.h): with the robot standing at its one
+ * station and the bump from the start, every pose is D^-1 A of the unbumped cell's A (computed
+ * here from the definition, D = Trans(x,y,z) Rz Ry Rx), not A itself; --help lists the bump
+ * options, and a malformed --bump is refused with the shared error. */
+static void test_bump(void **state)
+{
+    (void)state;
+    static const double v[6] = {6, -8, 0, 0, 0, 2}; /* 10 mm, 2 deg about z */
+    child sim;
+    char path[256];
+    const char *extra[] = {"--seed",    "5", "--stations", "1", "--dwell", "1000",
+                           "--dropout", "0", "--bump-at",  "0", "--bump",  "6,-8,0,0,0,2",
+                           NULL};
+    start_sim(&sim, path, sizeof path, extra);
+    collect c = {.last_frame = -1};
+    const char *kv[][2] = {{"device", path}, {"mode", "bx"}, {"baud", "115200"}, {"rate_hz", "50"}};
+    driver *d = open_driver(kv, 4, &c);
+    run(&ndi_driver_type, d, &c, 30, 0, 15000);
+    ndi_driver_type.close(d);
+    stop_sim(&sim);
+    assert_true(c.visible >= 20);
+
+    simcell_config cfg;
+    simcell_config_default(&cfg);
+    cfg.seed = 5;
+    cfg.stations = 1;
+    cfg.dwell_s = 1000;
+    simcell *cell;
+    char err[256];
+    assert_int_equal(simcell_create(&cfg, &cell, err, sizeof err), 0);
+    axyb_transform A, D, Di, Ab;
+    assert_int_equal(simcell_pose_true(cell, 1.0, &A), 0);
+    simcell_destroy(cell);
+    const double ez[3] = {0, 0, 1};
+    memset(&D, 0, sizeof D);
+    axyb_rotation_from_axis_angle(ez, v[5] * M_PI / 180, D.R);
+    memcpy(D.t, v, 3 * sizeof(double));
+    axyb_transform_inverse(&D, &Di);
+    axyb_transform_compose(&Di, &A, &Ab);
+    double dp = 0, dp0 = 0;
+    for (int i = 0; i < 3; i++) {
+        double m = c.pos_sum[i] / c.visible;
+        dp += (m - Ab.t[i]) * (m - Ab.t[i]);
+        dp0 += (m - A.t[i]) * (m - A.t[i]);
+    }
+    axyb_quat q = {c.last_q[0], c.last_q[1], c.last_q[2], c.last_q[3]};
+    axyb_transform M, E;
+    axyb_error e;
+    const double zero[3] = {0, 0, 0};
+    assert_int_equal(axyb_transform_from_quat(&q, zero, 1e-6, &M, &e), AXYB_OK);
+    memcpy(M.t, Ab.t, sizeof M.t);
+    axyb_transform Abi;
+    axyb_transform_inverse(&Ab, &Abi);
+    axyb_transform_compose(&Abi, &M, &E);
+    double tr = E.R[0] + E.R[4] + E.R[8];
+    double rot_deg = acos(fmin(1.0, fmax(-1.0, (tr - 1) / 2))) * 180 / M_PI;
+    print_message("bumped: mean position %.4f mm from D^-1 A, %.3f mm from A; rotation %.4f deg "
+                  "from D^-1 A (%d samples)\n",
+                  sqrt(dp), sqrt(dp0), rot_deg, c.visible);
+    assert_true(sqrt(dp) < 0.1);  /* noise U[-0.1, 0.1] mm per coordinate, averaged */
+    assert_true(sqrt(dp0) > 5.0); /* the 10 mm of the bump (less the rotation's lever) */
+    assert_true(rot_deg < 0.05);  /* noise 0.01 deg per Euler angle; the bump 2 deg */
+
+    /* --help names them; a malformed bump is a usage error with the shared message. */
+    char bin[512], line[512];
+    char *help[] = {(char *)test_bin("tools/sim-ndi/axyb-sim-ndi", bin, sizeof bin), "--help",
+                    NULL};
+    child h;
+    assert_int_equal(child_start(&h, help), 0);
+    int seen = 0;
+    while (child_line(&h, line, sizeof line, 5000) == 1)
+        seen |= (strstr(line, "--bump-at S") ? 1 : 0) | (strstr(line, "--bump X,Y,Z") ? 2 : 0) |
+                (strstr(line, "--tool-bump X,Y,Z") ? 4 : 0);
+    assert_int_equal(child_wait(&h, 5000), 0);
+    assert_int_equal(seen, 7);
+    char *bad[] = {bin, "--bump-at", "1", "--tool-bump", "1,2,3", NULL};
+    assert_int_equal(child_start(&h, bad), 0);
+    assert_int_equal(child_wait(&h, 5000), 2);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -330,6 +416,7 @@ int main(void)
         cmocka_unit_test(test_reconnect),
         cmocka_unit_test(test_device_error),
         cmocka_unit_test(test_absent_device_and_bad_options),
+        cmocka_unit_test(test_bump),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

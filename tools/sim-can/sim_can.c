@@ -64,8 +64,12 @@ static void usage(FILE *f)
             "                      (from --start-utime), never paced\n"
             "  --interface IF      a SocketCAN interface (CAN_RAW); needs a kernel with AF_CAN\n"
             "\n");
-    simcell_options_help(f, SIMCELL_OPT_TRUTH | SIMCELL_OPT_PLAN | SIMCELL_OPT_JOINT_NOISE);
+    simcell_options_help(f, SIMCELL_OPT_TRUTH | SIMCELL_OPT_PLAN | SIMCELL_OPT_JOINT_NOISE |
+                                SIMCELL_OPT_BUMP);
     fprintf(f,
+            "                      (a bump moves the tracker or the tool, not the joints: the\n"
+            "                      frames are the same; taken so that every simulator of one\n"
+            "                      cell takes the same options, and logged when it happens)\n"
             "  --rate HZ           SYNC cycles per second (default 250)\n"
             "  --duration S        simulated seconds (default: the plan, stations * (dwell+move))\n"
             "  --counts-per-rev N  encoder counts per joint revolution (default 1048576 = 2^20,\n"
@@ -150,6 +154,9 @@ static int options_parse(int argc, char **argv, options *o)
                                           {"dwell", required_argument, 0, OPT_CELL},
                                           {"move", required_argument, 0, OPT_CELL},
                                           {"joint-noise", required_argument, 0, OPT_CELL},
+                                          {"bump-at", required_argument, 0, OPT_CELL},
+                                          {"bump", required_argument, 0, OPT_CELL},
+                                          {"tool-bump", required_argument, 0, OPT_CELL},
                                           {"rate", required_argument, 0, 'r'},
                                           {"duration", required_argument, 0, 'D'},
                                           {"counts-per-rev", required_argument, 0, 'c'},
@@ -332,6 +339,7 @@ static int put_cycle(sim *s, double t, int64_t utime, int with_sync)
 {
     joint_sample js;
     simcell_joints(s->cell, t, utime, &js);
+    simcell_announce_bump(s->cell, t, PROG, s->o.quiet ? NULL : stderr);
     if (with_sync) {
         struct can_frame f;
         memset(&f, 0, sizeof f);

@@ -88,7 +88,8 @@ static void usage(FILE *f)
             "simulated cell as axyb-sim-cell (same --truth/--seed describe the same motion).\n"
             "\n"
             "  --link PATH         keep a symlink PATH -> the pty (repointed after a replug)\n");
-    simcell_options_help(f, SIMCELL_OPT_TRUTH | SIMCELL_OPT_PLAN | SIMCELL_OPT_DROPOUT);
+    simcell_options_help(f, SIMCELL_OPT_TRUTH | SIMCELL_OPT_PLAN | SIMCELL_OPT_DROPOUT |
+                                SIMCELL_OPT_BUMP);
     fprintf(f,
             "  --mode any|tx|bx    tracking replies supported; the other gets ERROR01 (any)\n"
             "  --speed F           simulated time runs F times faster than real time (1)\n"
@@ -129,6 +130,7 @@ static int parse_args(int argc, char **argv, options *o)
         {"stations", 1, 0, OPT_CELL}, {"dwell", 1, 0, OPT_CELL},    {"move", 1, 0, OPT_CELL},
         {"dropout", 1, 0, OPT_CELL},  {"bad-crc-every", 1, 0, 'b'}, {"truncate-every", 1, 0, 'T'},
         {"garbage-every", 1, 0, 'g'}, {"unplug-after", 1, 0, 'u'},  {"unplug-for", 1, 0, 'U'},
+        {"bump-at", 1, 0, OPT_CELL},  {"bump", 1, 0, OPT_CELL},     {"tool-bump", 1, 0, OPT_CELL},
         {"quiet", 0, 0, 'q'},         {"help", 0, 0, 'h'},          {0, 0, 0, 0}};
     int c;
     double v;
@@ -293,6 +295,7 @@ static void current_pose(sim *s, ndi_tracking *tr)
         double dur = simcell_duration(s->cell);
         t = fmod(t, dur); /* repeat the plan, as axyb-sim-cell does */
         simcell_tracker(s->cell, t, 0, &s->cached);
+        simcell_announce_bump(s->cell, t, "axyb-sim-ndi", s->o->quiet ? NULL : stderr);
         s->cached_frame = frame;
     }
     memset(tr, 0, sizeof *tr);

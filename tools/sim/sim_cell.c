@@ -38,24 +38,6 @@ typedef struct options {
     model_args margs; /* --model: the true robot (default the cell's puma560) */
 } options;
 
-static void print_transform(FILE *f, const char *name, const axyb_transform *t)
-{
-    fprintf(f, "  %s =\n", name);
-    for (int r = 0; r < 3; r++)
-        fprintf(f, "    [% .8f % .8f % .8f  % 11.4f]\n", t->R[3 * r], t->R[3 * r + 1],
-                t->R[3 * r + 2], t->t[r]);
-}
-
-/* The truth from the bump on, so a log says what the calibration should now converge to. */
-static void print_bumped(const simcell_config *cfg, double t)
-{
-    axyb_transform base, tool;
-    simcell_bumped_truth(cfg, &base, &tool);
-    fprintf(stderr, "axyb-sim-cell: bump at %.3f s; the truth is now\n", t);
-    print_transform(stderr, "BASE = base_in_world", &base);
-    print_transform(stderr, "TOOL = tool_in_flange", &tool);
-}
-
 static void usage(FILE *f)
 {
     simcell_config d;
@@ -95,8 +77,8 @@ static void usage(FILE *f)
             "\n"
             "Default truth: BASE and TOOL of eq. (41a), (41b) of Zhuang, Roth & Sudhakar (1994),\n"
             "orthonormalised (nearest rotation); lengths in mm:\n");
-    print_transform(f, "BASE = base_in_world = T_world_base", &d.base_in_world);
-    print_transform(f, "TOOL = tool_in_flange = T_flange_tool", &d.tool_in_flange);
+    simcell_print_transform(f, "BASE = base_in_world = T_world_base", &d.base_in_world);
+    simcell_print_transform(f, "TOOL = tool_in_flange = T_flange_tool", &d.tool_in_flange);
     fprintf(f, "Exit status: 0 after the plan (--once) or on SIGINT/SIGTERM, 1 on error, 2 on "
                "bad usage.\n");
 }
@@ -326,10 +308,8 @@ static int run(const options *o, simcell *cell, lcm_t *lcm, int sigfd)
             while (next_j <= now);
         }
         if (now >= next_t) {
-            int was = simcell_bumped(cell);
             simcell_tracker_offset(cell, t, utime, o->speed, &ts);
-            if (!was && simcell_bumped(cell) && !o->quiet)
-                print_bumped(&o->cell, t);
+            simcell_announce_bump(cell, t, "axyb-sim-cell", o->quiet ? NULL : stderr);
             publish_tracker(lcm, o->tracker_channel, &ts, o->key_file ? &o->key : NULL);
             do
                 next_t += tp;

@@ -99,8 +99,9 @@ struct simcell {
     int64_t frame;   /* tracker frame counter */
     /* Continuous motion: per joint and wave, amplitude (rad), angular frequency (rad/s), phase. */
     double (*wave)[CONT_WAVES][3];
-    rng jitter; /* the tracker stamps' jitter, apart from the noise stream */
-    int bumped; /* the bump has happened (latched) */
+    rng jitter;    /* the tracker stamps' jitter, apart from the noise stream */
+    int bumped;    /* the bump has happened (latched) */
+    int announced; /* simcell_announce_bump has printed it */
     axyb_transform base_bumped, tool_bumped;
 };
 
@@ -192,6 +193,28 @@ void simcell_bumped_truth(const simcell_config *cfg, axyb_transform *base_in_wor
 int simcell_bumped(const simcell *c)
 {
     return c->bumped;
+}
+
+void simcell_print_transform(FILE *f, const char *name, const axyb_transform *t)
+{
+    fprintf(f, "  %s =\n", name);
+    for (int r = 0; r < 3; r++)
+        fprintf(f, "    [% .8f % .8f % .8f  % 11.4f]\n", t->R[3 * r], t->R[3 * r + 1],
+                t->R[3 * r + 2], t->t[r]);
+}
+
+int simcell_announce_bump(simcell *c, double t, const char *prog, FILE *f)
+{
+    if (c->announced || c->cfg.bump_at_s < 0 || !(c->bumped || t >= c->cfg.bump_at_s))
+        return 0;
+    c->announced = 1;
+    if (f != NULL) {
+        fprintf(f, "%s: bump at %.3f s; the truth is now\n", prog, t);
+        simcell_print_transform(f, "BASE = base_in_world", &c->base_bumped);
+        simcell_print_transform(f, "TOOL = tool_in_flange", &c->tool_bumped);
+        fflush(f);
+    }
+    return 1;
 }
 
 int simcell_load_truth(const char *path, simcell_config *cfg, char *err, size_t err_len)

@@ -86,6 +86,14 @@ void simcell_bumped_truth(const simcell_config *cfg, axyb_transform *base_in_wor
                           axyb_transform *tool_in_flange);
 /* 1 once the bump has happened (simcell_tracker saw t >= bump_at_s). */
 int simcell_bumped(const simcell *c);
+/* Every simulator's log line of the bump, so a log says what a calibration should now converge
+ * to: once per cell, on the first call after the bump (the tracker has seen it, or simulated
+ * time t has reached bump_at_s: a joints-only simulator never poses the tracker), prints
+ * "PROG: bump at T s; the truth is now" and the bumped BASE and TOOL to f (NULL: nothing
+ * printed). Returns 1 on that call, else 0. */
+int simcell_announce_bump(simcell *c, double t, const char *prog, FILE *f);
+/* "  NAME =" and the 3 x 4 of t, as the simulators print a truth. */
+void simcell_print_transform(FILE *f, const char *name, const axyb_transform *t);
 
 /* Command-line options of the cell, shared by every simulator (simcell_options.c). A program
  * lists the ones it takes in its getopt table under their names: truth, seed, stations, dwell,
