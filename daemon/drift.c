@@ -223,8 +223,37 @@ void drift_restore(axybd *d, const char *json, size_t len)
     json_decref(root);
 }
 
+/* calibration.json without the re-calibration note (drift_json's keys), rewritten only when it
+ * has one: after a RESET a restart must not bring the note back (drift_restore) before the
+ * next solve rewrites the file. The calibration itself stays as it was. */
+static void drop_note(axybd *d)
+{
+    char msg[512];
+    size_t len;
+    char *text = store_read_file(d->state_dir, "calibration.json", &len, msg, sizeof msg);
+    if (text == NULL)
+        return; /* none yet (or unreadable: the next save reports it) */
+    json_error_t jerr;
+    json_t *root = json_loadb(text, len, 0, &jerr);
+    free(text);
+    if (json_object_get(root, "recalibration") == NULL && json_object_get(root, "drift") == NULL) {
+        json_decref(root);
+        return;
+    }
+    json_object_del(root, "recalibration");
+    json_object_del(root, "drift");
+    char *out = json_dumps(root, JSON_INDENT(2) | JSON_REAL_PRECISION(17));
+    json_decref(root);
+    if (out == NULL ||
+        store_write_file(d->state_dir, "calibration.json", out, strlen(out), 0, msg, sizeof msg))
+        daemon_set_error(d, "reset: cannot drop the re-calibration note from calibration.json: %s",
+                         out == NULL ? "out of memory" : msg);
+    free(out);
+}
+
 void drift_reset(axybd *d)
 {
+    drop_note(d);
     d->drift.failures = 0;
     d->drift.active = 0;
     d->drift.recalibration = 0;

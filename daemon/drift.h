@@ -37,7 +37,7 @@ char *drift_json(const struct axybd *d, char *json);
  * (drift_json's keys) makes the watch's state a re-calibration after that drift again, so the
  * calibrations published and saved after a restart still say so. */
 void drift_restore(struct axybd *d, const char *json, size_t len);
-/* RESET: forget the drift state (not the alarm count). */
+/* RESET: forget the drift state (not the alarm count), and calibration.json's note of it. */
 void drift_reset(struct axybd *d);
 
 #endif

@@ -9,6 +9,9 @@ axyb_add_test(NAME daemon_station SOURCES test_station.c LIBS axybd_core LABELS 
 # Every station of the simulated cell's plan ends as a pair or a counted rejection.
 axyb_add_test(NAME daemon_station_plan SOURCES test_station_plan.c LIBS axybd_core axyb_simcell
               LABELS daemon TIMEOUT 60)
+# calibration.json's re-calibration note: restored at a start, dropped by a RESET (drift.c).
+axyb_add_test(NAME daemon_drift_note SOURCES test_drift_note.c LIBS axybd_core LABELS daemon
+              TIMEOUT 30)
 axyb_add_test(NAME daemon_store SOURCES test_store.c LIBS axybd_core LABELS daemon TIMEOUT 30)
 # The udpm input receiver against liblcm's sender: fragments, oversize, a full buffer.
 axyb_add_test(NAME daemon_lcmrx SOURCES test_lcmrx.c LIBS axybd_core LABELS daemon TIMEOUT 30)
