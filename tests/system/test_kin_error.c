@@ -161,8 +161,16 @@ static void test_kinematic_error_clears(void **state)
     }
     if (sim_rc == -2)
         sim_rc = sys_stop(sim, 5.0);
-    for (int i = 0; i < 30 && (w.status_pairs < w.last_pairs || w.status_pairs == 0); i++)
+    /* The last pairs' solves may still be running (each a 76-parameter kinematic solve with its
+     * cross-validation: seconds in the sanitizer build): listen until the calibrations have
+     * been quiet for 2 s, then for a status after them. */
+    double quiet = 0;
+    int heard = l.cal.received;
+    for (double t = 0; quiet < 2.0 && t < 60.0; t += 0.1) {
         sys_pump(&l, 0.1, 0);
+        quiet = l.cal.received != heard ? 0 : quiet + 0.1;
+        heard = l.cal.received;
+    }
     w.last_error[0] = '\1';
     for (int i = 0; i < 30 && w.last_error[0] == '\1'; i++)
         sys_pump(&l, 0.1, 0); /* a status after everything */
