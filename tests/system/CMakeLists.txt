@@ -53,7 +53,7 @@ add_dependencies(system_spawn_death axyb-sim-cell)
 # A failed kinematic solve's last_error clears once a later one succeeds (a 16-joint arm: too
 # few pairs for its 76 parameters at first), test_kin_error.c.
 axyb_add_test(NAME system_kinematics_error SOURCES test_kin_error.c syshelp.c
-              LIBS axyb_formats axyb_lcmtypes LABELS system TIMEOUT 90)
+              LIBS axyb_formats axyb_lcmtypes LABELS system TIMEOUT 150)
 add_dependencies(system_kinematics_error axybd axyb-sim-cell)
 
 # Issue 13's [station] mode: continuous (a 23 ms late tracker recovered with BASE and TOOL) and

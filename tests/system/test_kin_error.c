@@ -3,7 +3,7 @@
  * geometry parameters + 12 of BASE and TOOL = 76, so from kinematics_min_pairs = 10 up to 12
  * pairs (at most 72 residuals) the kinematic solve fails ("too few samples") and the BASE/TOOL
  * solve is published with last_error saying why; from 13 pairs on it can succeed, and by the
- * end of the 22 stations it has: the status's last_error must then no longer name the failure
+ * end of the 16 stations it has: the status's last_error must then no longer name the failure
  * (it no longer holds), and axybd's log must say it cleared it. */
 #include <math.h>
 #include <setjmp.h>
@@ -22,7 +22,7 @@
 #include "syshelp.h"
 
 #define DEG      (M_PI / 180.0)
-#define STATIONS 22
+#define STATIONS 16
 #define PORT     7771
 
 typedef struct watch {
@@ -33,6 +33,8 @@ typedef struct watch {
     int status_pairs;
     int kinematic; /* calibrations with the kinematic parameters */
     int last_kinematic, last_pairs;
+    int cals;         /* calibrations received */
+    int status_after; /* calibrations received before the last status */
 } watch;
 
 static void on_status(const lcm_recv_buf_t *rb, const char *ch, const axyb_daemon_status_t *m,
@@ -48,6 +50,7 @@ static void on_status(const lcm_recv_buf_t *rb, const char *ch, const axyb_daemo
     }
     snprintf(w->last_error, sizeof w->last_error, "%s", m->last_error);
     w->status_pairs = m->pairs;
+    w->status_after = w->cals;
 }
 
 static void on_cal(const lcm_recv_buf_t *rb, const char *ch, const axyb_calibration_t *m,
@@ -56,6 +59,7 @@ static void on_cal(const lcm_recv_buf_t *rb, const char *ch, const axyb_calibrat
     (void)rb;
     (void)ch;
     watch *w = user;
+    w->cals++;
     w->kinematic += m->num_kinematic > 0;
     w->last_kinematic = m->num_kinematic;
     w->last_pairs = m->num_pairs;
@@ -161,19 +165,14 @@ static void test_kinematic_error_clears(void **state)
     }
     if (sim_rc == -2)
         sim_rc = sys_stop(sim, 5.0);
-    /* The last pairs' solves may still be running (each a 76-parameter kinematic solve with its
-     * cross-validation: seconds in the sanitizer build): listen until the calibrations have
-     * been quiet for 2 s, then for a status after them. */
-    double quiet = 0;
-    int heard = l.cal.received;
-    for (double t = 0; quiet < 2.0 && t < 60.0; t += 0.1) {
+    /* The last pairs' solves may still be running, one after the other (each a 76-parameter
+     * kinematic solve with its cross-validation: 4-7 s in the sanitizer build, and axybd sends
+     * no status meanwhile): listen until axybd is idle - a status after the last calibration,
+     * counting the pairs that calibration used (every pair: the drift watch is off). */
+    for (double t = 0;
+         t < 90.0 && !(w.cals > 0 && w.status_after == w.cals && w.status_pairs == w.last_pairs);
+         t += 0.1)
         sys_pump(&l, 0.1, 0);
-        quiet = l.cal.received != heard ? 0 : quiet + 0.1;
-        heard = l.cal.received;
-    }
-    w.last_error[0] = '\1';
-    for (int i = 0; i < 30 && w.last_error[0] == '\1'; i++)
-        sys_pump(&l, 0.1, 0); /* a status after everything */
     axyb_daemon_status_t_unsubscribe(l.lcm, ss);
     axyb_calibration_t_unsubscribe(l.lcm, cs);
     sys_unlisten(&l);
