@@ -109,13 +109,18 @@ static void raise_drift(axybd *d, const policy_result *r, const axyb_drift_optio
         free(failing);
         return;
     }
-    if (archive_calibration(d, path, cal, sizeof cal) != 0)
-        daemon_log("drift: cannot move calibration.json to the archive (%s): left in place",
-                   strerror(errno));
     store_clear(d->store);
     for (int i = 0; i < n; i++)
         store_add(d->store, &failing[i]);
     free(failing);
+    /* pairs.json at once, before calibration.json goes: a restart in between must find either
+     * the old cell whole (its pairs and calibration) or the new one, never the archived pairs
+     * without their calibration (they would be solved again, the old cell taken for the new). */
+    if (store_save_restart(d->store, msg, sizeof msg) != 0)
+        daemon_log("drift: saving the pairs after the drift: %s (retried at the next pair)", msg);
+    if (archive_calibration(d, path, cal, sizeof cal) != 0)
+        daemon_log("drift: cannot move calibration.json to the archive (%s): left in place",
+                   strerror(errno));
     policy_forget(d->pol);
     w->active = 1;
     w->recalibration = 0;
@@ -205,8 +210,50 @@ char *drift_json(const axybd *d, char *json)
     return out;
 }
 
+void drift_restore(axybd *d, const char *json, size_t len)
+{
+    json_error_t jerr;
+    json_t *root = json_loadb(json, len, 0, &jerr);
+    const json_t *text = json_object_get(root, "drift");
+    if (json_is_true(json_object_get(root, "recalibration")) && json_is_string(text)) {
+        d->drift.recalibration = 1;
+        snprintf(d->drift.text, sizeof d->drift.text, "%s", json_string_value(text));
+        daemon_log("state: calibration.json is a re-calibration after a drift (%s)", d->drift.text);
+    }
+    json_decref(root);
+}
+
+/* calibration.json without the re-calibration note (drift_json's keys), rewritten only when it
+ * has one: after a RESET a restart must not bring the note back (drift_restore) before the
+ * next solve rewrites the file. The calibration itself stays as it was. */
+static void drop_note(axybd *d)
+{
+    char msg[512];
+    size_t len;
+    char *text = store_read_file(d->state_dir, "calibration.json", &len, msg, sizeof msg);
+    if (text == NULL)
+        return; /* none yet (or unreadable: the next save reports it) */
+    json_error_t jerr;
+    json_t *root = json_loadb(text, len, 0, &jerr);
+    free(text);
+    if (json_object_get(root, "recalibration") == NULL && json_object_get(root, "drift") == NULL) {
+        json_decref(root);
+        return;
+    }
+    json_object_del(root, "recalibration");
+    json_object_del(root, "drift");
+    char *out = json_dumps(root, JSON_INDENT(2) | JSON_REAL_PRECISION(17));
+    json_decref(root);
+    if (out == NULL ||
+        store_write_file(d->state_dir, "calibration.json", out, strlen(out), 0, msg, sizeof msg))
+        daemon_set_error(d, "reset: cannot drop the re-calibration note from calibration.json: %s",
+                         out == NULL ? "out of memory" : msg);
+    free(out);
+}
+
 void drift_reset(axybd *d)
 {
+    drop_note(d);
     d->drift.failures = 0;
     d->drift.active = 0;
     d->drift.recalibration = 0;
