@@ -6,6 +6,7 @@ find_package(Threads REQUIRED) # lcmrx.c: the input reader thread; continuous.c'
 add_library(axybd_core STATIC
   config.c
   station.c
+  source.c
   store.c
   notify.c
   loop.c

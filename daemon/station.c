@@ -31,15 +31,6 @@ typedef struct trec {
 
 typedef enum phase { PHASE_IDLE, PHASE_MOVING, PHASE_SETTLING, PHASE_CAPTURED } phase;
 
-/* The accepted publisher of one stream. */
-typedef struct source {
-    int known;
-    char id_a[SAMPLE_ID_LEN], id_b[SAMPLE_ID_LEN]; /* tracker_id and target_id / robot_id */
-    int64_t frame;                                 /* its last tracker frame counter, -1 = none */
-    int64_t lead;                                  /* utime - host clock of its last sample */
-    uint64_t foreign_run;                          /* interleaved samples since its last one */
-} source;
-
 /* An interleaved sample: its own utime, and the time its stream had reached when it came. */
 typedef struct mark {
     int64_t utime, at;
@@ -511,75 +502,43 @@ static void rewind_stream(station *s, int tracker, int64_t utime)
     s->period++;
 }
 
-static void copy_id(char *dst, const char *src)
-{
-    snprintf(dst, SAMPLE_ID_LEN, "%s", src);
-}
-
 /* 0 when the sample comes from the stream's accepted publisher (or makes its first), else -1:
- * interleaved, counted and marked (see station.h). */
+ * interleaved, counted and marked (see station.h; the verdict is source.c's). */
 static int admit(station *s, source *src, int tracker, const char *id_a, const char *id_b,
                  int64_t frame, int64_t utime, int64_t now_us)
 {
     int64_t last = tracker ? s->tlast : s->jlast;
-    int64_t lead = utime - now_us;
-    const char *why = NULL;
-    char fig[96] = "";
-    if (!src->known) {
-        why = NULL;
-    } else if (strcmp(src->id_a, id_a) != 0 || strcmp(src->id_b, id_b) != 0) {
-        why = "other ids";
-        /* ids are up to 31 characters; 16 of each name them well enough in a message */
-        snprintf(fig, sizeof fig, "'%.16s%s%.16s' instead of '%.16s%s%.16s'", id_a,
-                 id_a[0] ? "/" : "", id_b, src->id_a, src->id_a[0] ? "/" : "", src->id_b);
-    } else if (utime == last && frame >= 0 && frame == src->frame) {
-        /* The tracker reported its last frame again (polled faster than it measures): a repeat
-         * from the accepted publisher, not another one. */
-        s->st.dropped_repeats++;
-        return -1;
-    } else if (utime <= last) {
-        why = "time not increasing";
-        snprintf(fig, sizeof fig, "utime %.3f s behind the stream", (last - utime) / 1e6);
-    } else if (frame >= 0 && src->frame >= 0 && frame <= src->frame) {
-        why = "frame counter not increasing";
-        snprintf(fig, sizeof fig, "frame %lld after %lld", (long long)frame, (long long)src->frame);
-    } else if (lead > STATION_LEAD_TOL_US && lead - src->lead > STATION_LEAD_TOL_US) {
-        why = "stamped ahead of the stream";
-        snprintf(fig, sizeof fig, "%.3f s ahead of the host clock, the stream %.3f s", lead / 1e6,
-                 src->lead / 1e6);
-    }
-    if (why != NULL && ++src->foreign_run >= STATION_RESYNC_SAMPLES) {
-        /* The accepted publisher is gone: accept this one. */
+    char why[140];
+    switch (source_admit(src, id_a, id_b, frame, utime, last, now_us, why, sizeof why)) {
+    case SOURCE_ACCEPT:
+        return 0;
+    case SOURCE_SWITCH:
         s->st.source_switches++;
         rewind_stream(s, tracker, utime);
-        why = NULL;
-    }
-    if (why != NULL) {
-        if (tracker)
-            s->st.interleaved_tracker++;
-        else
-            s->st.interleaved_joints++;
-        snprintf(s->st.last_interleaved, sizeof s->st.last_interleaved, "%s stream: %s, %s",
-                 tracker ? "tracker" : "joint", why, fig);
-        if (s->mark_count == MARKS) {
-            const mark *old = &s->marks[s->mark_next];
-            int64_t hi = old->utime > old->at ? old->utime : old->at;
-            if (hi > s->lost_hi)
-                s->lost_hi = hi;
-        } else {
-            s->mark_count++;
-        }
-        s->marks[s->mark_next] = (mark){utime, last == INT64_MIN ? utime : last};
-        s->mark_next = (s->mark_next + 1) % MARKS;
+        return 0;
+    case SOURCE_REPEAT:
+        s->st.dropped_repeats++;
         return -1;
+    case SOURCE_INTERLEAVED:
+        break;
     }
-    src->known = 1;
-    copy_id(src->id_a, id_a);
-    copy_id(src->id_b, id_b);
-    src->frame = frame;
-    src->lead = lead;
-    src->foreign_run = 0;
-    return 0;
+    if (tracker)
+        s->st.interleaved_tracker++;
+    else
+        s->st.interleaved_joints++;
+    snprintf(s->st.last_interleaved, sizeof s->st.last_interleaved, "%s stream: %s",
+             tracker ? "tracker" : "joint", why);
+    if (s->mark_count == MARKS) {
+        const mark *old = &s->marks[s->mark_next];
+        int64_t hi = old->utime > old->at ? old->utime : old->at;
+        if (hi > s->lost_hi)
+            s->lost_hi = hi;
+    } else {
+        s->mark_count++;
+    }
+    s->marks[s->mark_next] = (mark){utime, last == INT64_MIN ? utime : last};
+    s->mark_next = (s->mark_next + 1) % MARKS;
+    return -1;
 }
 
 int station_add_joints(station *s, const joint_sample *j, int64_t now_us)

@@ -28,11 +28,11 @@
 #include <stdint.h>
 
 #include "sample.h"
+#include "source.h"
 
-/* A sample may lead the host clock by this much more than its stream's previous one. */
-#define STATION_LEAD_TOL_US 50000
-/* Interleaved samples in a row, none from the accepted publisher, before the other is accepted. */
-#define STATION_RESYNC_SAMPLES 100
+/* The admission rules' constants (source.h: the continuous window applies the same rules). */
+#define STATION_LEAD_TOL_US    SOURCE_LEAD_TOL_US
+#define STATION_RESYNC_SAMPLES SOURCE_RESYNC_SAMPLES
 
 typedef struct station_params {
     double settle_s;        /* still time before a pair is taken; also the averaging window */
