@@ -271,6 +271,7 @@ static int run(const options *o, simcell *cell, lcm_t *lcm, int sigfd)
     int64_t start = clock_ns(CLOCK_MONOTONIC);
     int64_t next_j = start, next_t = start;
     int last_station = -2, pass = 0;
+    int64_t last_stamp = 0; /* the tracker's */
     joint_sample js;
     tracker_sample ts;
     for (;;) {
@@ -328,6 +329,12 @@ static int run(const options *o, simcell *cell, lcm_t *lcm, int sigfd)
         if (now >= next_t) {
             int was = simcell_bumped(cell);
             simcell_tracker_offset(cell, t, utime, o->speed, &ts);
+            /* A send late for its period (a loaded host) comes less than a period after the
+             * last one, and the jitter could then stamp it before that one: axybd would count it
+             * as another publisher's. The stamps stay increasing, as --jitter-ms promises. */
+            if (ts.utime <= last_stamp)
+                ts.utime = last_stamp + 1;
+            last_stamp = ts.utime;
             if (!was && simcell_bumped(cell) && !o->quiet)
                 print_bumped(&o->cell, t);
             publish_tracker(lcm, o->tracker_channel, &ts, o->key_file ? &o->key : NULL);
