@@ -55,10 +55,12 @@ typedef struct axybd {
     store *store;
     policy *pol;
     guidance *gd;
-    guidance_report gr; /* the last guidance published (status carries its figures) */
+    guidance_report gr;    /* the last guidance published (status carries its figures) */
+    int guide_after_reset; /* RESET: the policy's good solve is of the archived pairs */
     notify *nt;
     loop *lp;
-    continuous *cont; /* [station] mode continuous or both, else NULL */
+    continuous *cont;             /* [station] mode continuous or both, else NULL */
+    continuous_result cont_taken; /* the last result daemon_continuous took */
 
     int running;
     int exit_code;

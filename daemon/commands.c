@@ -78,6 +78,26 @@ static int admit_command(axybd *d, const char *channel, const lcm_recv_buf_t *rb
     return 0;
 }
 
+/* SOLVE in mode continuous or both: the continuous solve starts now (on the worker, or as soon
+ * as it has finished the one it runs), not at the next solve_interval_s; its result is published
+ * when it is ready (daemon_continuous). 0, or -1 when the window is too short (last_error). */
+static int solve_continuous(axybd *d)
+{
+    size_t nt, nj, cap;
+    continuous_window(d->cont, &nt, &nj, &cap);
+    if (continuous_request(d->cont) != 0) {
+        daemon_set_error(d,
+                         "command: solve: the continuous window has %zu tracker / %zu joint "
+                         "samples: nothing to solve yet",
+                         nt, nj);
+        return -1;
+    }
+    int started = continuous_tick(d->cont, loop_mono_us());
+    daemon_log("command: solve: continuous solve of %zu tracker / %zu joint samples %s", nt, nj,
+               started ? "started" : "queued (the worker is busy with the last one)");
+    return 0;
+}
+
 static void exclude_pair(axybd *d, int32_t k, int excluded)
 {
     const char *what = excluded ? "drop" : "undrop";
@@ -121,7 +141,11 @@ void commands_on_message(const lcm_recv_buf_t *rbuf, const char *channel, void *
         break;
     case AXYB_COMMAND_T_SOLVE:
         daemon_log("command: solve");
-        daemon_solve(d, 1);
+        /* mode both: the station solve too, as in mode stations; continuous: a window too short
+         * to solve republishes what there is, as a SOLVE without pairs does */
+        if ((d->cont ? solve_continuous(d) : -1) != 0 ||
+            d->cfg.station_mode != CONFIG_MODE_CONTINUOUS)
+            daemon_solve(d, 1);
         break;
     case AXYB_COMMAND_T_RESET: {
         /* Nothing is destroyed: the pairs go to the archive first, or the reset is refused. */
@@ -137,6 +161,9 @@ void commands_on_message(const lcm_recv_buf_t *rbuf, const char *channel, void *
         daemon_save_pairs(d);
         if (d->cont)
             continuous_clear(d->cont); /* the motion before the reset is not solved with */
+        /* The guidance was of the archived pairs: what the new collection needs, from scratch. */
+        d->guide_after_reset = 1;
+        daemon_guide(d);
         break;
     }
     case AXYB_COMMAND_T_DROP_PAIR:

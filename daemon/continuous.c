@@ -17,8 +17,13 @@
 typedef struct ring {
     void *items;
     size_t size, cap, head, n;
-    int64_t last_utime; /* of the newest sample ever added (0: none) */
+    int64_t last_utime; /* of the newest sample ever added (INT64_MIN: none) */
 } ring;
+
+/* Times touched by interleaved samples, tracker clock, us: [lo, hi]. */
+typedef struct span {
+    int64_t lo, hi;
+} span;
 
 struct continuous {
     /* settings */
@@ -27,7 +32,12 @@ struct continuous {
     double window_s, interval_s, max_rate_hz;
 
     ring tracker, joints;
-    uint64_t dropped;
+    int64_t max_future_us;
+    source tsrc, jsrc; /* the accepted publishers (source.h) */
+    continuous_stats st;
+    span spans[CONTINUOUS_SPANS]; /* sorted, disjoint, CONTINUOUS_SPAN_JOIN_US apart */
+    size_t n_spans;
+    int requested;                /* a SOLVE command: solve at the next tick */
     uint64_t added, added_at_job; /* samples taken: no new solve of an unchanged window */
     int64_t next_solve;           /* CLOCK_MONOTONIC us; 0 = at the first tick */
 
@@ -44,6 +54,9 @@ struct continuous {
     size_t job_nt, job_nj, job_cap_t, job_cap_j;
     axyb_robot_model job_model;
     axyb_stream_options job_opt;
+    axyb_residual *job_res; /* job_cap_t: every pair's residual */
+    size_t job_masked, job_spans;
+    double job_masked_s;
     continuous_result result;
     double job_copy_ms; /* the loop's copy of the job's window */
 
@@ -64,6 +77,7 @@ static int ring_init(ring *r, size_t size, size_t cap)
     r->items = calloc(cap, size);
     r->size = size;
     r->cap = cap;
+    r->last_utime = INT64_MIN;
     return r->items ? 0 : -1;
 }
 
@@ -103,6 +117,156 @@ static void ring_copy(const ring *r, void *out)
     memcpy((char *)out + first * r->size, r->items, (r->n - first) * r->size);
 }
 
+static int64_t ring_utime(const ring *r, size_t i)
+{
+    int64_t u;
+    memcpy(&u, ring_at(r, i), sizeof u);
+    return u;
+}
+
+/* Another publisher accepted (SOURCE_SWITCH): what the stream holds at or after utime goes. */
+static void ring_rewind(ring *r, int64_t utime)
+{
+    while (r->n > 0 && ring_utime(r, r->n - 1) >= utime)
+        r->n--;
+    r->last_utime = r->n ? ring_utime(r, r->n - 1) : INT64_MIN;
+}
+
+/* A time touched by an interleaved sample: [lo, hi] joins the spans (see continuous.h). */
+static void span_add(continuous *c, int64_t lo, int64_t hi)
+{
+    span *sp = c->spans;
+    size_t n = c->n_spans, i = 0;
+    while (i < n && sp[i].hi + CONTINUOUS_SPAN_JOIN_US < lo)
+        i++;
+    if (i < n && sp[i].lo - CONTINUOUS_SPAN_JOIN_US <= hi) {
+        /* joins sp[i], and whatever it then reaches */
+        if (lo < sp[i].lo)
+            sp[i].lo = lo;
+        if (hi > sp[i].hi)
+            sp[i].hi = hi;
+        size_t j = i + 1;
+        while (j < n && sp[j].lo - CONTINUOUS_SPAN_JOIN_US <= sp[i].hi) {
+            if (sp[j].hi > sp[i].hi)
+                sp[i].hi = sp[j].hi;
+            j++;
+        }
+        memmove(&sp[i + 1], &sp[j], (n - j) * sizeof *sp);
+        c->n_spans = n - (j - i - 1);
+        return;
+    }
+    if (n == CONTINUOUS_SPANS) {
+        /* Full: the nearer neighbour grows over it (the time between is refused too). */
+        size_t k = i == n || (i > 0 && lo - sp[i - 1].hi < sp[i].lo - hi) ? i - 1 : i;
+        if (lo < sp[k].lo)
+            sp[k].lo = lo;
+        if (hi > sp[k].hi)
+            sp[k].hi = hi;
+        return;
+    }
+    memmove(&sp[i + 1], &sp[i], (n - i) * sizeof *sp);
+    sp[i] = (span){lo, hi};
+    c->n_spans = n + 1;
+}
+
+/* An interleaved sample at utime, its stream at `at` when it came (tracker or joint clock). */
+static void mark(continuous *c, int tracker, int64_t utime, int64_t at, const char *why)
+{
+    if (tracker)
+        c->st.interleaved_tracker++;
+    else
+        c->st.interleaved_joints++;
+    snprintf(c->st.last_interleaved, sizeof c->st.last_interleaved, "%s stream: %s",
+             tracker ? "tracker" : "joint", why);
+    /* A joint time t pairs with tracker times t + delta, |delta| <= max_offset_ms. */
+    int64_t w = tracker ? 0 : (int64_t)(c->opt.max_offset_ms * 1000.0);
+    span_add(c, utime - w, utime + w);
+    span_add(c, at - w, at + w);
+}
+
+/* 0: the sample is the stream's (its ring rewound on a switch of publisher); -1: set aside. */
+static int admit(continuous *c, int tracker, const char *id_a, const char *id_b, int64_t frame,
+                 int64_t utime, int64_t now_us)
+{
+    ring *r = tracker ? &c->tracker : &c->joints;
+    if (utime > now_us + c->max_future_us) {
+        c->st.dropped_future++;
+        return -1;
+    }
+    char why[140];
+    switch (source_admit(tracker ? &c->tsrc : &c->jsrc, id_a, id_b, frame, utime, r->last_utime,
+                         now_us, why, sizeof why)) {
+    case SOURCE_ACCEPT:
+        return 0;
+    case SOURCE_SWITCH:
+        c->st.source_switches++;
+        ring_rewind(r, utime);
+        return 0;
+    case SOURCE_REPEAT:
+        c->st.dropped_repeats++;
+        return -1;
+    case SOURCE_INTERLEAVED:
+        break;
+    }
+    mark(c, tracker, utime, r->last_utime == INT64_MIN ? utime : r->last_utime, why);
+    return -1;
+}
+
+/* The job's tracker samples within a span, and the nearest one either side, become
+ * dropouts (the solve's guard_ms then keeps pairs off them too); the spans the window has left
+ * behind are forgotten. On the loop, with the job just copied. */
+static void mask_job(continuous *c)
+{
+    c->job_masked = c->job_spans = 0;
+    c->job_masked_s = 0;
+    if (c->job_nt == 0)
+        return;
+    axyb_stream_pose *t = c->job_t;
+    size_t nt = c->job_nt, keep = 0;
+    int64_t first = t[0].utime, last = t[nt - 1].utime;
+    for (size_t k = 0; k < c->n_spans; k++) {
+        span sp = c->spans[k];
+        if (sp.hi < first)
+            continue; /* behind the window: forgotten */
+        c->spans[keep++] = sp;
+        if (sp.lo > last)
+            continue; /* ahead of it (a sample stamped in the future): kept for later */
+        c->job_spans++;
+        c->job_masked_s += ((sp.hi < last ? sp.hi : last) - (sp.lo > first ? sp.lo : first)) / 1e6;
+        size_t lo = 0, hi = nt; /* the first sample at or after sp.lo */
+        while (lo < hi) {
+            size_t mid = lo + (hi - lo) / 2;
+            if (t[mid].utime < sp.lo)
+                lo = mid + 1;
+            else
+                hi = mid;
+        }
+        size_t i = lo > 0 ? lo - 1 : 0; /* the one before the span too */
+        for (; i < nt && t[i].utime <= sp.hi; i++) {
+            if (t[i].visible)
+                c->job_masked++;
+            t[i].visible = 0;
+        }
+        if (i < nt && t[i].visible) { /* and the one after it */
+            c->job_masked++;
+            t[i].visible = 0;
+        }
+    }
+    c->n_spans = keep;
+}
+
+/* Every pair's residuals (the worker's job_res) into res's bounded set (continuous.h). */
+static void keep_residuals(const axyb_residual *all, size_t m, continuous_result *res)
+{
+    size_t n = m < CONTINUOUS_RESIDUALS ? m : CONTINUOUS_RESIDUALS;
+    for (size_t k = 0; k < n; k++)
+        res->res[k] = all[m <= CONTINUOUS_RESIDUALS ? k : k * m / CONTINUOUS_RESIDUALS];
+    res->num_res = n;
+    res->outliers = 0;
+    for (size_t i = 0; i < m; i++)
+        res->outliers += all[i].outlier != 0;
+}
+
 /* axyb_stream_options.cancel: polled by the solve between its steps, on the worker. A stop or a
  * reconfiguration then waits a fraction of a solve, not a whole one (seconds for a long window). */
 static int worker_cancel(void *user)
@@ -134,11 +298,17 @@ static void *worker(void *arg)
         int64_t w0 = now_us(CLOCK_MONOTONIC), c0 = now_us(CLOCK_THREAD_CPUTIME_ID);
         axyb_error e;
         memset(&e, 0, sizeof e);
+        res.masked = c->job_masked;
+        res.spans = c->job_spans;
+        res.masked_s = c->job_masked_s;
         res.status = axyb_stream_solve(&c->job_model, c->job_t, c->job_nt, c->job_j, c->job_nj,
-                                       &c->job_opt, &res.r, NULL, 0, &e);
+                                       &c->job_opt, &res.r, c->job_res, c->job_cap_t, &e);
         res.solve_ms = (now_us(CLOCK_MONOTONIC) - w0) / 1e3;
         res.cpu_ms = (now_us(CLOCK_THREAD_CPUTIME_ID) - c0) / 1e3;
-        if (res.status != AXYB_OK)
+        if (res.status == AXYB_OK) /* pairs <= tracker samples = job_cap_t at most */
+            keep_residuals(c->job_res, res.r.pairs < c->job_cap_t ? res.r.pairs : c->job_cap_t,
+                           &res);
+        else
             snprintf(res.message, sizeof res.message, "%s: %s", axyb_status_name(res.status),
                      e.message);
         pthread_mutex_lock(&c->mu);
@@ -169,6 +339,7 @@ static void settings_from(continuous *c, const config *cfg)
     c->opt.solve.sigma_rot = cfg->sigma_rot_deg * M_PI / 180.0;
     c->opt.solve.sigma_pos = cfg->sigma_pos;
     c->opt.solve.robust = cfg->robust;
+    c->max_future_us = (int64_t)(cfg->max_future * 1e6);
 }
 
 static size_t capacity(const config *cfg)
@@ -182,9 +353,11 @@ static void buffers_free(continuous *c)
     free(c->joints.items);
     free(c->job_t);
     free(c->job_j);
+    free(c->job_res);
     c->tracker.items = c->joints.items = NULL;
     c->job_t = NULL;
     c->job_j = NULL;
+    c->job_res = NULL;
 }
 
 static int buffers_alloc(continuous *c, size_t cap)
@@ -193,8 +366,9 @@ static int buffers_alloc(continuous *c, size_t cap)
     bad |= ring_init(&c->joints, sizeof(axyb_stream_joints), cap) != 0;
     c->job_t = calloc(cap, sizeof *c->job_t);
     c->job_j = calloc(cap, sizeof *c->job_j);
+    c->job_res = calloc(cap, sizeof *c->job_res);
     c->job_cap_t = c->job_cap_j = cap;
-    if (bad || !c->job_t || !c->job_j) {
+    if (bad || !c->job_t || !c->job_j || !c->job_res) {
         buffers_free(c);
         return -1;
     }
@@ -259,11 +433,16 @@ int continuous_configure(continuous *c, const config *cfg, char *err, size_t err
         ring ot = c->tracker, oj = c->joints;
         axyb_stream_pose *jt = c->job_t;
         axyb_stream_joints *jj = c->job_j;
+        axyb_residual *jr = c->job_res;
+        size_t cap_t = c->job_cap_t, cap_j = c->job_cap_j;
         if (buffers_alloc(c, cap) != 0) {
             c->tracker = ot;
             c->joints = oj;
             c->job_t = jt;
             c->job_j = jj;
+            c->job_res = jr;
+            c->job_cap_t = cap_t;
+            c->job_cap_j = cap_j;
             pthread_mutex_unlock(&c->mu);
             snprintf(err, err_len, "continuous: out of memory for a %g s window at %g Hz",
                      cfg->cont_window_s, cfg->cont_max_rate_hz);
@@ -273,18 +452,17 @@ int continuous_configure(continuous *c, const config *cfg, char *err, size_t err
         free(oj.items);
         free(jt);
         free(jj);
+        free(jr);
         pthread_mutex_unlock(&c->mu);
     }
     settings_from(c, cfg);
     return 0;
 }
 
-void continuous_add_tracker(continuous *c, const tracker_sample *s)
+void continuous_add_tracker(continuous *c, const tracker_sample *s, int64_t now_us)
 {
-    if (s->utime <= c->tracker.last_utime) {
-        c->dropped++;
+    if (admit(c, 1, s->tracker_id, s->target_id, s->frame, s->utime, now_us) != 0)
         return;
-    }
     c->added++;
     axyb_stream_pose *p = ring_push(&c->tracker, s->utime, c->window_s);
     memset(p, 0, sizeof *p);
@@ -295,12 +473,14 @@ void continuous_add_tracker(continuous *c, const tracker_sample *s)
     memcpy(p->A.t, s->position, sizeof p->A.t);
 }
 
-void continuous_add_joints(continuous *c, const joint_sample *s)
+void continuous_add_joints(continuous *c, const joint_sample *s, int64_t now_us)
 {
-    if (s->utime <= c->joints.last_utime || s->num_joints != c->model.joints) {
-        c->dropped++;
+    if (s->num_joints != c->model.joints) {
+        c->st.dropped_joints++;
         return;
     }
+    if (admit(c, 0, "", s->robot_id, -1, s->utime, now_us) != 0)
+        return;
     c->added++;
     axyb_stream_joints *j = ring_push(&c->joints, s->utime, c->window_s);
     memset(j, 0, sizeof *j);
@@ -319,7 +499,8 @@ int continuous_tick(continuous *c, int64_t now)
 {
     if (c->next_solve == 0)
         c->next_solve = now + (int64_t)(c->interval_s * 1e6);
-    if (now < c->next_solve || c->tracker.n < 2 || c->joints.n < 2 || c->added == c->added_at_job)
+    int due = c->requested || (now >= c->next_solve && c->added != c->added_at_job);
+    if (!due || c->tracker.n < 2 || c->joints.n < 2)
         return 0;
     pthread_mutex_lock(&c->mu);
     if (c->busy) {
@@ -335,13 +516,23 @@ int continuous_tick(continuous *c, int64_t now)
     c->job_opt = c->opt;
     c->job_opt.cancel = worker_cancel;
     c->job_opt.cancel_user = c;
+    mask_job(c);
     c->job_copy_ms = (now_us(CLOCK_MONOTONIC) - t0) / 1e3;
     c->added_at_job = c->added;
     c->busy = 1;
     pthread_cond_signal(&c->cv);
     pthread_mutex_unlock(&c->mu);
     c->next_solve = now + (int64_t)(c->interval_s * 1e6);
+    c->requested = 0;
     return 1;
+}
+
+int continuous_request(continuous *c)
+{
+    if (c->tracker.n < 2 || c->joints.n < 2)
+        return -1;
+    c->requested = 1;
+    return 0;
 }
 
 int continuous_take(continuous *c, continuous_result *out)
@@ -379,7 +570,13 @@ char *continuous_json(const continuous *c)
 
 uint64_t continuous_dropped(const continuous *c)
 {
-    return c->dropped;
+    return c->st.dropped_future + c->st.dropped_repeats + c->st.dropped_joints;
+}
+
+void continuous_get_stats(const continuous *c, continuous_stats *out)
+{
+    *out = c->st;
+    out->spans = c->n_spans;
 }
 
 void continuous_window(const continuous *c, size_t *tracker, size_t *joints, size_t *capacity)

@@ -177,6 +177,7 @@ void daemon_solve(axybd *d, int force_publish)
     policy_outcome o = policy_run(d->pol, d->store, msg, sizeof msg);
     double ms = (loop_mono_us() - t0) / 1e3;
     if (o == POLICY_SOLVED) {
+        d->guide_after_reset = 0; /* the good solve is of the pairs since */
         drift_on_solved(d);
         publish_calibration(d);
         daemon_log("%s (%.1f ms)", msg, ms);
@@ -204,6 +205,8 @@ void daemon_guide(axybd *d)
         return;
     policy_result r;
     policy_get_result(d->pol, &r);
+    if (d->guide_after_reset)
+        r.calibrated = 0; /* its solve is of the archived pairs: guide the new ones from scratch */
     int64_t t0 = loop_mono_us();
     guidance_update(d->gd, &r, d->store, &d->gr);
     double ms = (loop_mono_us() - t0) / 1e3;
@@ -242,11 +245,12 @@ void daemon_on_tracker(void *user, const tracker_sample *s)
     axybd *d = user;
     d->tracker_count++;
     d->tracker_last_mono = loop_mono_us();
+    int64_t now = loop_real_us(); /* one clock for both paths: they judge the sample alike */
     if (d->cont)
-        continuous_add_tracker(d->cont, s);
+        continuous_add_tracker(d->cont, s, now);
     if (d->cfg.station_mode == CONFIG_MODE_CONTINUOUS)
         return;
-    station_add_tracker(d->st, s, loop_real_us());
+    station_add_tracker(d->st, s, now);
     if (station_has_event(d->st))
         daemon_drain_station(d);
 }
@@ -256,11 +260,12 @@ void daemon_on_joints(void *user, const joint_sample *s)
     axybd *d = user;
     d->joints_count++;
     d->joints_last_mono = loop_mono_us();
+    int64_t now = loop_real_us();
     if (d->cont)
-        continuous_add_joints(d->cont, s);
+        continuous_add_joints(d->cont, s, now);
     if (d->cfg.station_mode == CONFIG_MODE_CONTINUOUS)
         return;
-    station_add_joints(d->st, s, loop_real_us());
+    station_add_joints(d->st, s, now);
     if (station_has_event(d->st))
         daemon_drain_station(d);
 }
@@ -294,21 +299,34 @@ int daemon_continuous_setup(axybd *d)
 void daemon_continuous(axybd *d, int64_t now)
 {
     continuous_tick(d->cont, now);
-    continuous_result r;
-    if (!continuous_take(d->cont, &r))
+    const continuous_result *r = &d->cont_taken; /* 24 KB of residuals: not on the stack */
+    if (!continuous_take(d->cont, &d->cont_taken))
         return;
-    if (r.status != AXYB_OK) {
+    if (r->masked > 0) {
+        /* A second publisher was on an input: the solve went on without the times it touched. */
+        continuous_stats cs;
+        continuous_get_stats(d->cont, &cs);
+        daemon_set_error(d,
+                         "continuous: interleaved sources: %zu tracker samples (%.1f s in %zu "
+                         "span%s) of the window left out of the pairs; last: %s",
+                         r->masked, r->masked_s, r->spans, r->spans == 1 ? "" : "s",
+                         cs.last_interleaved);
+    }
+    if (r->status != AXYB_OK) {
         daemon_log("continuous: no solve from %zu tracker / %zu joint samples (%.1f s): %s "
                    "(%.0f ms)",
-                   r.tracker_samples, r.joint_samples, r.window_s, r.message, r.solve_ms);
+                   r->tracker_samples, r->joint_samples, r->window_s, r->message, r->solve_ms);
         return;
     }
-    daemon_log("continuous: tracker late %.3f ms (std %.3f, coarse %.2f), %zu pairs from %zu "
-               "tracker / %zu joint samples (%.1f s), rms %.3g / %.4f deg; solve %.0f ms (cpu "
-               "%.0f ms) on the worker, window copy %.2f ms on the loop",
-               r.r.tracker_late_ms, r.r.std_ms, r.r.coarse_ms, r.r.pairs, r.tracker_samples,
-               r.joint_samples, r.window_s, r.r.result.rms_position,
-               r.r.result.rms_rotation * 180 / M_PI, r.solve_ms, r.cpu_ms, r.copy_ms);
+    char left[64] = "";
+    if (r->masked > 0)
+        snprintf(left, sizeof left, "; %zu left out: interleaved sources", r->masked);
+    daemon_log("continuous: tracker late %.3f ms (std %.3f, coarse %.2f), %zu pairs (%zu "
+               "outliers) from %zu tracker / %zu joint samples (%.1f s%s), rms %.3g / %.4f deg; "
+               "solve %.0f ms (cpu %.0f ms) on the worker, window copy %.2f ms on the loop",
+               r->r.tracker_late_ms, r->r.std_ms, r->r.coarse_ms, r->r.pairs, r->outliers,
+               r->tracker_samples, r->joint_samples, r->window_s, left, r->r.result.rms_position,
+               r->r.result.rms_rotation * 180 / M_PI, r->solve_ms, r->cpu_ms, r->copy_ms);
     publish_calibration(d);
     daemon_save_calibration(d);
 }

@@ -78,8 +78,10 @@ static void kinematic_fields(const axyb_kin_result *k, kin_arrays *ka, axyb_cali
 
 /* [station] mode continuous/both, once the continuous solve has a result: the message carries
  * it, and the time offset (daemon_continuous says why it wins over the station solve). Its
- * pairs' residuals are not sent (thousands of them; rms_* summarise them). */
-static void continuous_message(const continuous_result *c, axyb_calibration_t *out,
+ * residuals: all pairs' up to CONTINUOUS_RESIDUALS, else that many evenly spaced over the pairs
+ * in time order (continuous.h): thousands of pairs would make a message of tens of KB a minute
+ * of motion; rms_* summarise them all, num_pairs counts them. */
+static void continuous_message(axybd *d, const continuous_result *c, axyb_calibration_t *out,
                                axyb_transform *tool, axyb_transform *base)
 {
     const axyb_result *g = &c->r.result;
@@ -95,6 +97,17 @@ static void continuous_message(const continuous_result *c, axyb_calibration_t *o
     out->rms_position = g->rms_position;
     out->rms_rotation = g->rms_rotation;
     out->num_residuals = 0;
+    if (c->num_res > 0 && reserve(d, c->num_res) == 0) {
+        for (size_t i = 0; i < c->num_res; i++) {
+            d->msg_res_pos[i] = c->res[i].position;
+            d->msg_res_rot[i] = c->res[i].rotation;
+            d->msg_outlier[i] = c->res[i].outlier != 0;
+        }
+        out->residual_position = d->msg_res_pos;
+        out->residual_rotation = d->msg_res_rot;
+        out->outlier = d->msg_outlier;
+        out->num_residuals = (int32_t)c->num_res;
+    }
     /* The geometry, if calibrated, belongs to the station solve this message no longer carries. */
     out->num_kinematic = 0;
     out->kinematic_cv_position = out->kinematic_cv_rotation = 0;
@@ -173,7 +186,7 @@ static void calibration_message(axybd *d, int64_t utime, axyb_calibration_t *out
     }
     const continuous_result *c = d->cont ? continuous_good(d->cont) : NULL;
     if (c != NULL)
-        continuous_message(c, out, &tool, &base);
+        continuous_message(d, c, out, &tool, &base);
     pose_of(&tool, &out->tool_in_flange);
     pose_of(&base, &out->base_in_world);
 }
@@ -273,10 +286,21 @@ void publish_status(axybd *d, int64_t now)
     m.invalid_messages = (int64_t)(ic.invalid_nan + ic.invalid_quaternion + ic.invalid_joint_count +
                                    ic.invalid_other);
     m.undecodable_messages = (int64_t)(ic.undecodable + d->undecodable_commands);
-    uint64_t interleaved = ss.interleaved_tracker + ss.interleaved_joints;
-    m.dropped_samples =
-        (int64_t)(interleaved + ss.dropped_future + ss.dropped_joints + ss.dropped_repeats) +
-        d->dropped_samples_extra;
+    /* In mode continuous the station sees no samples: the window's admission counts instead (in
+     * mode both the two judge the same samples by the same rules: the station's figures). */
+    uint64_t il_t = ss.interleaved_tracker, il_j = ss.interleaved_joints;
+    uint64_t dropped = ss.dropped_future + ss.dropped_joints + ss.dropped_repeats;
+    const char *il_last = ss.last_interleaved;
+    continuous_stats cs;
+    if (d->cont && d->cfg.station_mode == CONFIG_MODE_CONTINUOUS) {
+        continuous_get_stats(d->cont, &cs);
+        il_t = cs.interleaved_tracker;
+        il_j = cs.interleaved_joints;
+        dropped = continuous_dropped(d->cont);
+        il_last = cs.last_interleaved;
+    }
+    uint64_t interleaved = il_t + il_j;
+    m.dropped_samples = (int64_t)(interleaved + dropped) + d->dropped_samples_extra;
     m.interleaved_samples = (int64_t)interleaved;
     m.unauthenticated_messages = (int64_t)(ic.auth_unsigned + ic.auth_bad);
     m.refused_commands = (int64_t)d->refused_commands;
@@ -294,8 +318,8 @@ void publish_status(axybd *d, int64_t now)
         snprintf(d->last_error, sizeof d->last_error,
                  "interleaved sources: %llu samples of another publisher (tracker %llu, joints "
                  "%llu), no pair from a window with them; last: %s",
-                 (unsigned long long)interleaved, (unsigned long long)ss.interleaved_tracker,
-                 (unsigned long long)ss.interleaved_joints, ss.last_interleaved);
+                 (unsigned long long)interleaved, (unsigned long long)il_t,
+                 (unsigned long long)il_j, il_last);
         daemon_log("%s", d->last_error);
         d->logged_interleaved = interleaved;
     }

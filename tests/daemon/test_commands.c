@@ -3,7 +3,8 @@
  * commands are refused, counted (status refused_commands) and logged; signed ones are obeyed,
  * and none destroys data: DROP_PAIR excludes a pair (kept in pairs.json) and UNDROP takes it
  * back, RESET archives the pairs first, and SAVE after RESET leaves the archive holding them.
- * axyb-command (the tool) sends one of them. */
+ * RESET publishes fresh guidance (what the new collection needs from scratch, not the archived
+ * pairs' prediction). axyb-command (the tool) sends one of them. */
 #include <dirent.h>
 #include <math.h>
 #include <setjmp.h>
@@ -23,6 +24,7 @@
 
 #include "axyb_auth.h"
 #include "axyb_command_t.h"
+#include "axyb_guidance_t.h"
 #include "harness.h"
 
 #define PORT 7905
@@ -128,6 +130,31 @@ static int archive(const harness *h, int *pairs)
     return n;
 }
 
+/* The guidance messages seen: how many, and the last one's figures. */
+typedef struct guidance_seen {
+    int n, pairs, stations_needed;
+    char text[256];
+} guidance_seen;
+
+static void on_guidance(const lcm_recv_buf_t *rb, const char *ch, const axyb_guidance_t *m,
+                        void *user)
+{
+    (void)rb;
+    (void)ch;
+    guidance_seen *g = user;
+    g->n++;
+    g->pairs = m->pairs;
+    g->stations_needed = m->stations_needed;
+    snprintf(g->text, sizeof g->text, "%s", m->text);
+}
+
+/* Pumps until a calibration has come since h->calibrations was zeroed (the machine may be slow). */
+static void wait_calibration(harness *h, int timeout_ms)
+{
+    for (int t = 0; t < timeout_ms && h->calibrations == 0; t += 50)
+        h_pump(h, 50);
+}
+
 static void status_now(harness *h)
 {
     assert_int_equal(h_wait_status(h, 3000), 0);
@@ -142,6 +169,10 @@ static void test_commands(void **state)
     snprintf(extra, sizeof extra, "[commands]\nenabled = true\nkey_file = %s\n", key_path);
     harness h;
     h_init(&h, PORT, extra);
+    guidance_seen gs;
+    memset(&gs, 0, sizeof gs);
+    axyb_guidance_t_subscription_t *gsub =
+        axyb_guidance_t_subscribe(h.lcm, "AXYB_GUIDANCE", on_guidance, &gs);
     h_spawn(&h, NULL);
     assert_int_equal(h_wait_status(&h, 5000), 0);
     for (int k = 0; k < 4; k++)
@@ -172,7 +203,7 @@ static void test_commands(void **state)
     h.calibrations = 0;
     n = make(buf, &key, AXYB_COMMAND_T_DROP_PAIR, 1, now_us());
     send_raw(&h, buf, n);
-    h_pump(&h, 200);
+    wait_calibration(&h, 5000);
     assert_true(h.calibrations >= 1);
     assert_int_equal(h.calibration->num_pairs, 3);
     status_now(&h);
@@ -194,7 +225,7 @@ static void test_commands(void **state)
     snprintf(cmd, sizeof cmd, "%s/tools/command/axyb-command --key-file %s --lcm-url '%s' undrop 1",
              AXYB_BINARY_DIR, key_path, h.url);
     assert_int_equal(system(cmd), 0);
-    h_pump(&h, 300);
+    wait_calibration(&h, 5000);
     assert_true(h.calibrations >= 1);
     assert_int_equal(h.calibration->num_pairs, 4);
     status_now(&h);
@@ -202,9 +233,20 @@ static void test_commands(void **state)
     assert_int_equal(count(slurp(pj), "\"excluded\": true"), 0);
 
     /* RESET archives the 4 pairs first; SAVE, twice, cannot lose them. */
+    printf("guidance before reset: %d messages, %d pairs: %s\n", gs.n, gs.pairs, gs.text);
+    assert_true(gs.n > 0 &&
+                gs.pairs == 4); /* the guidance of the 4 pairs (zhuang: no prediction) */
+    int guidance_before = gs.n;
     send(&h, &key, AXYB_COMMAND_T_RESET, 0, now_us());
     status_now(&h);
     assert_int_equal(h.status->pairs, 0);
+    /* Fresh guidance: from no pairs, as at a first start. */
+    printf("guidance after reset: %d pairs, %d stations needed: %s\n", gs.pairs, gs.stations_needed,
+           gs.text);
+    assert_true(gs.n > guidance_before);
+    assert_int_equal(gs.pairs, 0);
+    assert_int_equal(gs.stations_needed, 3);
+    assert_non_null(strstr(gs.text, "need 3 more stations"));
     int archived = -1;
     assert_int_equal(archive(&h, &archived), 1);
     assert_int_equal(archived, 4);
@@ -217,6 +259,13 @@ static void test_commands(void **state)
     assert_int_equal(h.status->refused_commands, 6);
     log = slurp(h.log);
     assert_non_null(strstr(log, "4 pairs archived as "));
+    /* The next station is guided from one pair, not from the archived solve. */
+    h_station(&h, 5, 0.6, 0.3, 200);
+    assert_int_equal(h_wait_pairs(&h, 1, 5000), 0);
+    for (int t = 0; t < 5000 && gs.pairs != 1; t += 50)
+        h_pump(&h, 50);
+    assert_int_equal(gs.pairs, 1);
+    assert_int_equal(gs.stations_needed, 2);
 
     /* A command obeyed, axybd restarted, the same datagram again within 5 s: refused (the
      * replay memory is gone with the process, the start time is not). */
@@ -240,6 +289,7 @@ static void test_commands(void **state)
 
     st = h_stop(&h, SIGTERM);
     assert_true(WIFEXITED(st) && WEXITSTATUS(st) == 0);
+    axyb_guidance_t_unsubscribe(h.lcm, gsub);
     h_cleanup(&h);
     unlink(key_path);
     unlink(other_path);

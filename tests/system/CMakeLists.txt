@@ -47,13 +47,15 @@ endforeach()
 
 # Issue 13's [station] mode: continuous (a 23 ms late tracker recovered with BASE and TOOL) and
 # stations said explicitly (unchanged by the late tracker), both (station pairs beside the
-# continuous solve, which is published), test_continuous.c.
+# continuous solve, which is published), a hostile second tracker publisher during continuous
+# motion (continuous_hijack), a SOLVE command in continuous mode (continuous_command),
+# test_continuous.c.
 set(i 0)
-foreach(s continuous stations_mode both_modes)
+foreach(s continuous stations_mode both_modes continuous_hijack continuous_command)
   axyb_add_test(NAME system_${s} SOURCES test_continuous.c syshelp.c
                 LIBS axyb_simcell axyb_formats axyb_lcmtypes LABELS system TIMEOUT 90)
   target_compile_definitions(system_${s} PRIVATE CONT_SCENARIO=${i})
-  add_dependencies(system_${s} axybd axyb-sim-cell)
+  add_dependencies(system_${s} axybd axyb-sim-cell axyb-command)
   math(EXPR i "${i} + 1")
 endforeach()
 

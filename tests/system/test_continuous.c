@@ -11,7 +11,16 @@
  * published.
  * CONT_SCENARIO 2 (both): the late tracker, stations, mode = both: the station path gives its
  * pairs (status counts every station) and the continuous solve, from the motion between the
- * stations, is what is published in the end, with the offset. */
+ * stations, is what is published in the end, with the offset.
+ * CONT_SCENARIO 3 (continuous_hijack): scenario 0 with a second, hostile publisher on
+ * AXYB_TRACKER from 4 s to 10 s of the motion (valid poses stamped now + 0.99 s at 20 Hz, issue
+ * 10's attack): every one of its samples set aside and counted (status interleaved_samples, all
+ * of dropped_samples), last_error and the log naming the interleaved sources, the solve leaving
+ * the tracker samples of the hijacked span (6 s plus the stamps' 0.99 s) out of its pairs, and
+ * BASE, TOOL and the offset still at the truth, no published residual an outlier.
+ * CONT_SCENARIO 4 (continuous_command): solve_interval_s = 3600; a signed SOLVE command
+ * (axyb-command solve) after 10 s of motion must bring the continuous solve at once, at the
+ * truth. Scenarios 0 and 3 also check the published residuals of the continuous pairs. */
 #include <math.h>
 #include <setjmp.h>
 #include <signal.h>
@@ -21,12 +30,15 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <time.h>
 
 #include <cmocka.h>
 
 #include "axyb/formats.h"
 #include "axyb_calibration_t.h"
 #include "axyb_daemon_status_t.h"
+#include "axyb_tracker_pose_t.h"
 #include "simcell.h"
 #include "syshelp.h"
 
@@ -40,7 +52,15 @@ typedef struct seen {
     double status_late_ms, status_late_std_ms;
     char status_state[32];
     int status_pairs;
+    int64_t status_interleaved, status_dropped;
+    char status_last_error[512];
+    /* the last calibration's residuals: count, inlier RMS, largest, outliers */
+    int res_n, res_outliers;
+    double res_rms, res_max;
 } seen;
+
+#define ATTACK_FROM 4.0 /* s into the motion (scenario 3) */
+#define ATTACK_TO   10.0
 
 static void pose_to(const axyb_pose_t *p, axyb_transform *out)
 {
@@ -65,6 +85,22 @@ static void on_cal(const lcm_recv_buf_t *rb, const char *ch, const axyb_calibrat
     s->cal.kinematic_identified = NULL;
     pose_to(&m->tool_in_flange, &s->tool);
     pose_to(&m->base_in_world, &s->base);
+    s->res_n = m->num_residuals;
+    s->res_outliers = 0;
+    s->res_max = 0;
+    double sum = 0;
+    int in = 0;
+    for (int i = 0; i < m->num_residuals; i++) {
+        if (m->outlier[i]) {
+            s->res_outliers++;
+            continue;
+        }
+        sum += m->residual_position[i] * m->residual_position[i];
+        in++;
+        if (m->residual_position[i] > s->res_max)
+            s->res_max = m->residual_position[i];
+    }
+    s->res_rms = in ? sqrt(sum / in) : 0;
 }
 
 static void on_status(const lcm_recv_buf_t *rb, const char *ch, const axyb_daemon_status_t *m,
@@ -79,6 +115,88 @@ static void on_status(const lcm_recv_buf_t *rb, const char *ch, const axyb_daemo
     s->status_late_std_ms = m->tracker_late_std_ms;
     s->status_pairs = m->pairs;
     snprintf(s->status_state, sizeof s->status_state, "%s", m->state);
+    s->status_interleaved = m->interleaved_samples;
+    s->status_dropped = m->dropped_samples;
+    snprintf(s->status_last_error, sizeof s->status_last_error, "%s", m->last_error);
+}
+
+static double mono(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+static int64_t real_us(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_REALTIME, &ts);
+    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+/* The hostile publisher: a valid, visible pose with the cell's own ids, far from the tool's,
+ * stamped 0.99 s ahead (within max_future). */
+static void intruder(lcm_t *lcm)
+{
+    axyb_tracker_pose_t m;
+    memset(&m, 0, sizeof m);
+    m.utime = real_us() + 990000;
+    m.tracker_id = (char *)"sim";
+    m.target_id = (char *)"tool";
+    m.frame = -1;
+    m.position[0] = 250;
+    m.position[1] = -400;
+    m.position[2] = 600;
+    m.orientation[0] = 1;
+    m.error_rms = 0.05;
+    m.visible = 1;
+    axyb_tracker_pose_t_publish(lcm, "AXYB_TRACKER", &m);
+}
+
+/* Listens for seconds; from..to (s since t0) the intruder sends at 20 Hz. Returns how many;
+ * *first, *last: when it sent its first and last (s). */
+static int pump_attack(lcm_t *lcm, double t0, double seconds, double from, double to, double *first,
+                       double *last)
+{
+    int sent = 0;
+    double next = t0 + from;
+    while (mono() - t0 < seconds) {
+        double now = mono() - t0;
+        if (now >= from && now < to && mono() >= next) {
+            intruder(lcm);
+            if (sent++ == 0)
+                *first = mono();
+            *last = mono();
+            next += 0.05;
+        }
+        double wait = next - mono();
+        int ms = now < from || now >= to ? 100 : wait > 0 ? (int)(wait * 1000) + 1 : 0;
+        lcm_handle_timeout(lcm, ms);
+    }
+    return sent;
+}
+
+static char *slurp(const char *path)
+{
+    FILE *f = fopen(path, "r");
+    if (!f)
+        return NULL;
+    static char buf[1 << 20];
+    size_t n = fread(buf, 1, sizeof buf - 1, f);
+    fclose(f);
+    buf[n] = '\0';
+    return buf;
+}
+
+static void write_key(const char *path)
+{
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    for (int i = 0; i < 32; i++)
+        fprintf(f, "%02x", (unsigned)(11 + 37 * i) & 0xff);
+    fputc('\n', f);
+    fclose(f);
+    assert_int_equal(chmod(path, 0600), 0);
 }
 
 static void pump(lcm_t *lcm, double seconds)
@@ -116,22 +234,31 @@ static int stop_listening(lcm_t *lcm, pid_t pid, double timeout_s)
 
 static void run(int mode)
 {
-    static const char *const names[] = {"continuous", "stations", "both"};
+    static const char *const names[] = {"continuous", "stations", "both", "continuous_hijack",
+                                        "continuous_command"};
     static const char *const configs[] = {
         "[station]\nmode = continuous\n\n[continuous]\nwindow_s = 60\nsolve_interval_s = 5\n",
         "[station]\nmode = stations\nsettle_time = 0.6\n",
         "[station]\nmode = both\nsettle_time = 0.6\n\n[continuous]\nwindow_s = 60\n"
-        "solve_interval_s = 5\n"};
+        "solve_interval_s = 5\n",
+        "[station]\nmode = continuous\n\n[continuous]\nwindow_s = 60\nsolve_interval_s = 5\n",
+        "[station]\nmode = continuous\n\n[continuous]\nwindow_s = 60\nsolve_interval_s = "
+        "3600\n"};
     const char *name = names[mode];
-    int continuous = mode != 1; /* a continuous solve is expected */
+    int continuous = mode != 1;          /* a continuous solve is expected */
+    int moving = mode == 0 || mode >= 3; /* continuous motion (else stations) */
     int stations = mode == 2 ? 8 : 6;
-    char dir[600], url[128], cfg[700], logd[700], logs[700];
+    char dir[600], url[128], cfg[700], logd[700], logs[700], key[700], extra[1600];
     sys_tmpdir(name, dir, sizeof dir);
     sys_url(7721 + mode, url, sizeof url);
     snprintf(cfg, sizeof cfg, "%s/axybd.conf", dir);
     snprintf(logd, sizeof logd, "%s/axybd.log", dir);
     snprintf(logs, sizeof logs, "%s/sim.log", dir);
-    sys_write_config(cfg, url, dir, configs[mode]);
+    snprintf(key, sizeof key, "%s/command.key", dir);
+    write_key(key);
+    snprintf(extra, sizeof extra, "%s%s%s", configs[mode],
+             mode == 4 ? "\n[commands]\nenabled = true\nkey_file = " : "", mode == 4 ? key : "");
+    sys_write_config(cfg, url, dir, extra);
     lcm_t *lcm = lcm_create(url);
     assert_non_null(lcm);
     seen s;
@@ -151,7 +278,7 @@ static void run(int mode)
                         "--motion",
                         "continuous",
                         "--seconds",
-                        "25",
+                        mode == 4 ? "12" : "25",
                         "--time-offset-ms",
                         "23",
                         "--jitter-ms",
@@ -176,15 +303,36 @@ static void run(int mode)
                       "--lcm-url",
                       url,
                       NULL};
-    pid_t sim = sys_spawn(mode == 0 ? sim_cont : sim_st, logs, NULL);
+    pid_t sim = sys_spawn(moving ? sim_cont : sim_st, logs, NULL);
     assert_true(sim > 0);
-    double plan = mode == 0 ? 25.0 : stations * 1.5 + (stations - 1) * 1.0;
-    pump(lcm, plan);
+    double t0 = mono();
+    double plan = mode == 4 ? 12.0 : moving ? 25.0 : stations * 1.5 + (stations - 1) * 1.0;
+    int sent = 0;
+    double first = 0, last_sent = 0;
+    if (mode == 3)
+        sent = pump_attack(lcm, t0, plan, ATTACK_FROM, ATTACK_TO, &first, &last_sent);
+    else if (mode == 4)
+        pump(lcm, 10.0);
+    else
+        pump(lcm, plan);
+    int before_command = s.calibrations;
+    double command_at = 0;
+    if (mode == 4) {
+        /* No solve came in 10 s (the interval is an hour); the command brings one at once. */
+        char cmd[1600];
+        snprintf(cmd, sizeof cmd,
+                 "%s/tools/command/axyb-command --key-file %s --lcm-url '%s' solve >>%s/cmd.log "
+                 "2>&1",
+                 AXYB_BINARY_DIR, key, url, dir);
+        command_at = mono();
+        assert_int_equal(system(cmd), 0);
+    }
     int sim_rc = sys_wait(sim, 10.0);
     /* The last solve: up to solve_interval_s after the motion ended, and its own time. */
-    int before = s.calibrations;
+    int before = mode == 4 ? before_command : s.calibrations;
     for (int i = 0; i < 150 && continuous && s.calibrations == before; i++)
         pump(lcm, 0.1);
+    double answered = mono() - command_at;
     pump(lcm, 1.5); /* a status after it */
     int daemon_rc = stop_listening(lcm, daemon, 10.0);
     axyb_calibration_t_unsubscribe(lcm, sc);
@@ -204,6 +352,13 @@ static void run(int mode)
            c->tracker_late_std_ms, c->has_time_offset, tp, tr, bp, br, c->tool_std_translation[0],
            c->base_std_translation[0], s.status_state, s.status_late_ms, s.status_has_offset,
            sim_rc, daemon_rc);
+    printf("[%s] residuals: %d (rms %.4f, max %.4f, %d outliers); status interleaved %lld, "
+           "dropped %lld, last_error: %s; intruder sent %d\n",
+           name, s.res_n, s.res_rms, s.res_max, s.res_outliers, (long long)s.status_interleaved,
+           (long long)s.status_dropped, s.status_last_error, sent);
+    if (mode == 4)
+        printf("[%s] %d calibrations before the command, the first after it in %.1f s\n", name,
+               before_command, answered);
     int ok = s.calibrations > 0 && c->status == 0 && tp < 0.1 && bp < 0.1 && tr < 0.01 &&
              br < 0.01 && sim_rc == 0 && daemon_rc == 0;
     if (!ok || (continuous && fabs(c->tracker_late_ms - OFFSET_MS) > 0.5)) {
@@ -224,6 +379,62 @@ static void run(int mode)
     static char text[1 << 16];
     const char *json = read_text(path, text, sizeof text);
     assert_non_null(json);
+    if (mode == 0 || mode >= 3) {
+        /* The continuous pairs' residuals: all of them up to CONTINUOUS_RESIDUALS (1000), else
+         * that many spread over the pairs; their inlier RMS is the message's rms_position (all
+         * pairs') within the scatter of a sample, and none is far off the noise. */
+        int want = c->num_pairs < 1000 ? c->num_pairs : 1000;
+        assert_int_equal(s.res_n, want);
+        assert_true(fabs(s.res_rms - c->rms_position) < 0.25 * c->rms_position);
+        assert_true(s.res_max < 10 * c->rms_position);
+    }
+    if (mode == 3) {
+        /* Every intruder sample set aside and counted; nothing honest dropped. */
+        assert_in_range(s.status_interleaved, sent - 2, sent);
+        assert_int_equal(s.status_dropped, s.status_interleaved);
+        assert_non_null(strstr(s.status_last_error, "interleaved sources"));
+        const char *log = slurp(logd);
+        assert_non_null(log);
+        assert_non_null(strstr(log, "interleaved sources: "));
+        /* The last solve's window held the whole attack: the tracker samples of the span it
+         * touched are out of the pairs - from the first intruder sample (the stream's time when
+         * it came: the honest stamps, 23 ms late) to the last one's stamp (0.99 s ahead). */
+        const char *last = NULL;
+        for (const char *p = log; (p = strstr(p, "continuous: interleaved sources: ")) != NULL; p++)
+            last = p;
+        assert_non_null(last);
+        size_t masked = 0;
+        double span_s = 0;
+        assert_int_equal(sscanf(last, "continuous: interleaved sources: %zu tracker samples (%lf s",
+                                &masked, &span_s),
+                         2);
+        double expect = last_sent - first + 0.990 - OFFSET_MS / 1e3;
+        printf("[%s] last solve: %zu tracker samples, %.2f s left out (the attack: %.2f s)\n", name,
+               masked, span_s, expect);
+        assert_true(fabs(span_s - expect) < 0.1);
+        /* ... at the rate the window had (a loaded host's simulator skips late periods): that
+         * solve's own line says how many tracker samples over how long. */
+        const char *solved = strstr(last, "continuous: tracker late ");
+        assert_non_null(solved);
+        solved = strstr(solved, " from ");
+        assert_non_null(solved);
+        size_t nt = 0, nj = 0;
+        double window = 0;
+        assert_int_equal(
+            sscanf(solved, " from %zu tracker / %zu joint samples (%lf s", &nt, &nj, &window), 3);
+        double rate = nt / window;
+        printf("[%s] the window: %zu tracker samples over %.1f s (%.0f Hz)\n", name, nt, window,
+               rate);
+        assert_true(masked > 0.7 * rate * expect && masked < 1.3 * rate * expect + 2);
+        assert_int_equal(s.res_outliers, 0);
+    }
+    if (mode == 4) {
+        assert_int_equal(before_command, 0);
+        assert_true(s.calibrations > 0);
+        const char *log = slurp(logd);
+        assert_non_null(log);
+        assert_non_null(strstr(log, "command: solve: continuous solve of "));
+    }
     if (continuous) {
         assert_true(c->has_time_offset);
         assert_true(c->continuous_pairs > 100);
