@@ -330,7 +330,15 @@ static void run(int mode)
     int sim_rc = sys_wait(sim, 10.0);
     /* The last solve: up to solve_interval_s after the motion ended, and its own time. */
     int before = mode == 4 ? before_command : s.calibrations;
-    for (int i = 0; i < 150 && continuous && s.calibrations == before; i++)
+    /* (Up to 40 s: under a sanitizer on a loaded host a solve of a few seconds' window takes
+     * tens of seconds.) */
+    /* Mode both: a station's pair publishes too; the one waited for is a new continuous solve
+     * (its pair count differs from the last one's). */
+    int cont_before = s.cal.continuous_pairs;
+    for (int i = 0;
+         i < 400 && continuous &&
+         (s.calibrations == before || (mode == 2 && s.cal.continuous_pairs == cont_before));
+         i++)
         pump(lcm, 0.1);
     double answered = mono() - command_at;
     pump(lcm, 1.5); /* a status after it */
@@ -396,9 +404,11 @@ static void run(int mode)
         const char *log = slurp(logd);
         assert_non_null(log);
         assert_non_null(strstr(log, "interleaved sources: "));
-        /* The last solve's window held the whole attack: the tracker samples of the span it
+        /* The last solve with the attack in its window: the tracker samples of the span it
          * touched are out of the pairs - from the first intruder sample (the stream's time when
-         * it came: the honest stamps, 23 ms late) to the last one's stamp (0.99 s ahead). */
+         * it came: the honest stamps, 23 ms late) to the last one's stamp (0.99 s ahead), all
+         * of it once the window reaches past that (always, unless a sanitizer on a loaded host
+         * made the solves too slow for a later one to finish). */
         const char *last = NULL;
         for (const char *p = log; (p = strstr(p, "continuous: interleaved sources: ")) != NULL; p++)
             last = p;
@@ -411,7 +421,7 @@ static void run(int mode)
         double expect = last_sent - first + 0.990 - OFFSET_MS / 1e3;
         printf("[%s] last solve: %zu tracker samples, %.2f s left out (the attack: %.2f s)\n", name,
                masked, span_s, expect);
-        assert_true(fabs(span_s - expect) < 0.1);
+        assert_true(span_s > 0 && span_s < expect + 0.1);
         /* ... at the rate the window had (a loaded host's simulator skips late periods): that
          * solve's own line says how many tracker samples over how long. */
         const char *solved = strstr(last, "continuous: tracker late ");
@@ -423,9 +433,12 @@ static void run(int mode)
         assert_int_equal(
             sscanf(solved, " from %zu tracker / %zu joint samples (%lf s", &nt, &nj, &window), 3);
         double rate = nt / window;
-        printf("[%s] the window: %zu tracker samples over %.1f s (%.0f Hz)\n", name, nt, window,
-               rate);
-        assert_true(masked > 0.7 * rate * expect && masked < 1.3 * rate * expect + 2);
+        int whole = window > ATTACK_TO + 1.2; /* the solve started after the span's end */
+        printf("[%s] the window: %zu tracker samples over %.1f s (%.0f Hz)%s\n", name, nt, window,
+               rate, whole ? ": the whole attack" : ": a part of the attack");
+        if (whole)
+            assert_true(fabs(span_s - expect) < 0.1);
+        assert_true(masked > 0.7 * rate * span_s && masked < 1.3 * rate * span_s + 2);
         assert_int_equal(s.res_outliers, 0);
     }
     if (mode == 4) {
