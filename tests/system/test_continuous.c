@@ -17,7 +17,8 @@
  * 10's attack): every one of its samples set aside and counted (status interleaved_samples, all
  * of dropped_samples), last_error and the log naming the interleaved sources, the solve leaving
  * the tracker samples of the hijacked span (6 s plus the stamps' 0.99 s) out of its pairs, and
- * BASE, TOOL and the offset still at the truth, no published residual an outlier.
+ * BASE, TOOL and the offset still at the truth, no published residual (outliers
+ * included) anywhere near the intruder's pose.
  * CONT_SCENARIO 4 (continuous_command): solve_interval_s = 3600; a signed SOLVE command
  * (axyb-command solve) after 10 s of motion must bring the continuous solve at once, at the
  * truth. Scenarios 0 and 3 also check the published residuals of the continuous pairs. */
@@ -56,7 +57,7 @@ typedef struct seen {
     char status_last_error[512];
     /* the last calibration's residuals: count, inlier RMS, largest, outliers */
     int res_n, res_outliers;
-    double res_rms, res_max;
+    double res_rms, res_max, res_max_all; /* _all: outliers too */
 } seen;
 
 #define ATTACK_FROM 4.0 /* s into the motion (scenario 3) */
@@ -87,10 +88,12 @@ static void on_cal(const lcm_recv_buf_t *rb, const char *ch, const axyb_calibrat
     pose_to(&m->base_in_world, &s->base);
     s->res_n = m->num_residuals;
     s->res_outliers = 0;
-    s->res_max = 0;
+    s->res_max = s->res_max_all = 0;
     double sum = 0;
     int in = 0;
     for (int i = 0; i < m->num_residuals; i++) {
+        if (m->residual_position[i] > s->res_max_all)
+            s->res_max_all = m->residual_position[i];
         if (m->outlier[i]) {
             s->res_outliers++;
             continue;
@@ -360,10 +363,11 @@ static void run(int mode)
            c->tracker_late_std_ms, c->has_time_offset, tp, tr, bp, br, c->tool_std_translation[0],
            c->base_std_translation[0], s.status_state, s.status_late_ms, s.status_has_offset,
            sim_rc, daemon_rc);
-    printf("[%s] residuals: %d (rms %.4f, max %.4f, %d outliers); status interleaved %lld, "
+    printf("[%s] residuals: %d (rms %.4f, max %.4f, %.4f with outliers, %d outliers); status "
+           "interleaved %lld, "
            "dropped %lld, last_error: %s; intruder sent %d\n",
-           name, s.res_n, s.res_rms, s.res_max, s.res_outliers, (long long)s.status_interleaved,
-           (long long)s.status_dropped, s.status_last_error, sent);
+           name, s.res_n, s.res_rms, s.res_max, s.res_max_all, s.res_outliers,
+           (long long)s.status_interleaved, (long long)s.status_dropped, s.status_last_error, sent);
     if (mode == 4)
         printf("[%s] %d calibrations before the command, the first after it in %.1f s\n", name,
                before_command, answered);
@@ -439,7 +443,8 @@ static void run(int mode)
         if (whole)
             assert_true(fabs(span_s - expect) < 0.1);
         assert_true(masked > 0.7 * rate * span_s && masked < 1.3 * rate * span_s + 2);
-        assert_int_equal(s.res_outliers, 0);
+        /* No pair holds the intruder's pose (hundreds of mm off): not even an outlier. */
+        assert_true(s.res_max_all < 10 * c->rms_position);
     }
     if (mode == 4) {
         assert_int_equal(before_command, 0);
