@@ -157,9 +157,9 @@ static void intruder(lcm_t *lcm)
 }
 
 /* Listens for seconds; from..to (s since t0) the intruder sends at 20 Hz. Returns how many;
- * *first, *last: when it sent its first and last (s). */
-static int pump_attack(lcm_t *lcm, double t0, double seconds, double from, double to, double *first,
-                       double *last)
+ * at[]: when it sent each (s, at most cap). */
+static int pump_attack(lcm_t *lcm, double t0, double seconds, double from, double to, double *at,
+                       int cap)
 {
     int sent = 0;
     double next = t0 + from;
@@ -167,9 +167,9 @@ static int pump_attack(lcm_t *lcm, double t0, double seconds, double from, doubl
         double now = mono() - t0;
         if (now >= from && now < to && mono() >= next) {
             intruder(lcm);
-            if (sent++ == 0)
-                *first = mono();
-            *last = mono();
+            if (sent < cap)
+                at[sent] = mono();
+            sent++;
             next += 0.05;
         }
         double wait = next - mono();
@@ -177,6 +177,34 @@ static int pump_attack(lcm_t *lcm, double t0, double seconds, double from, doubl
         lcm_handle_timeout(lcm, ms);
     }
     return sent;
+}
+
+/* The time the intruder's samples touch, as axybd counts it: each one at the stream's time when it
+ * came (its send time: the cell stamps with the host clock) and at its own stamp (0.99 s later),
+ * spans joined when less than 100 ms apart (CONTINUOUS_SPAN_JOIN_US). Seconds in all. */
+static double attack_span(const double *at, int n)
+{
+    static double p[2000];
+    for (int i = 0; i < n; i++) {
+        p[i] = at[i];
+        p[n + i] = at[i] + 0.990;
+    }
+    for (int i = 1; i < 2 * n; i++) /* insertion sort: two sorted halves, 240 points */
+        for (int j = i; j > 0 && p[j - 1] > p[j]; j--) {
+            double t = p[j];
+            p[j] = p[j - 1];
+            p[j - 1] = t;
+        }
+    double total = 0, lo = p[0], hi = p[0];
+    for (int i = 1; i < 2 * n; i++) {
+        if (p[i] - hi < 0.1) {
+            hi = p[i];
+            continue;
+        }
+        total += hi - lo;
+        lo = hi = p[i];
+    }
+    return n > 0 ? total + hi - lo : 0;
 }
 
 static char *slurp(const char *path)
@@ -311,9 +339,9 @@ static void run(int mode)
     double t0 = mono();
     double plan = mode == 4 ? 12.0 : moving ? 25.0 : stations * 1.5 + (stations - 1) * 1.0;
     int sent = 0;
-    double first = 0, last_sent = 0;
+    static double at[1000];
     if (mode == 3)
-        sent = pump_attack(lcm, t0, plan, ATTACK_FROM, ATTACK_TO, &first, &last_sent);
+        sent = pump_attack(lcm, t0, plan, ATTACK_FROM, ATTACK_TO, at, 1000);
     else if (mode == 4)
         pump(lcm, 10.0);
     else
@@ -409,9 +437,8 @@ static void run(int mode)
         assert_non_null(log);
         assert_non_null(strstr(log, "interleaved sources: "));
         /* The last solve with the attack in its window: the tracker samples of the span it
-         * touched are out of the pairs - from the first intruder sample (the stream's time when
-         * it came: the honest stamps, 23 ms late) to the last one's stamp (0.99 s ahead), all
-         * of it once the window reaches past that (always, unless a sanitizer on a loaded host
+         * touched are out of the pairs (attack_span), all of it once the window reaches past
+         * that (always, unless a sanitizer on a loaded host
          * made the solves too slow for a later one to finish). */
         const char *last = NULL;
         for (const char *p = log; (p = strstr(p, "continuous: interleaved sources: ")) != NULL; p++)
@@ -422,7 +449,7 @@ static void run(int mode)
         assert_int_equal(sscanf(last, "continuous: interleaved sources: %zu tracker samples (%lf s",
                                 &masked, &span_s),
                          2);
-        double expect = last_sent - first + 0.990 - OFFSET_MS / 1e3;
+        double expect = attack_span(at, sent < 1000 ? sent : 1000);
         printf("[%s] last solve: %zu tracker samples, %.2f s left out (the attack: %.2f s)\n", name,
                masked, span_s, expect);
         assert_true(span_s > 0 && span_s < expect + 0.1);
