@@ -6,8 +6,11 @@
  * ignored (pairs at delta = 0), and stop-and-go stations (one pair per 4 s station, A averaged
  * over 1.5 s of rest at the tracker's rate).
  *
+ * The clock fit (axyb_stream_options.dejitter) is on unless --dejitter 0; its effect on the
+ * tracker's stamps is printed against their true instants.
+ *
  *   bench_timesync [--runs N] [--offset-ms D] [--jitter-ms J] [--seconds S]
- *                  [--tracker-hz F] [--joints-hz F] [--spacing-ms P]
+ *                  [--tracker-hz F] [--joints-hz F] [--spacing-ms P] [--dejitter 0|1]
  */
 #include <math.h>
 #include <stdio.h>
@@ -106,6 +109,7 @@ int main(int argc, char **argv)
     cfg.dropouts = 6;
     int runs = 10;
     double spacing = -1;
+    int dejitter = 1;
     for (int i = 1; i + 1 < argc; i += 2) {
         const double v = atof(argv[i + 1]);
         if (strcmp(argv[i], "--runs") == 0)
@@ -122,6 +126,8 @@ int main(int argc, char **argv)
             cfg.joints_hz = v;
         else if (strcmp(argv[i], "--spacing-ms") == 0)
             spacing = v;
+        else if (strcmp(argv[i], "--dejitter") == 0)
+            dejitter = (int)v;
         else {
             fprintf(stderr, "bench_timesync: unknown option %s\n", argv[i]);
             return 64;
@@ -131,13 +137,17 @@ int main(int argc, char **argv)
     axyb_stream_options_default(&so);
     if (spacing >= 0)
         so.pair_spacing_ms = spacing;
+    so.dejitter = dejitter;
     printf("bench_timesync: D = %.1f ms, J = %.1f ms, tracker %.0f Hz, joints %.0f Hz, %.0f s, "
-           "noise %.3f mm / %.4f deg, %d dropouts of 150 ms, pair spacing %.0f ms, %d runs\n",
+           "noise %.3f mm / %.4f deg, %d dropouts of 150 ms, pair spacing %.0f ms, clock fit %s, "
+           "%d runs\n",
            cfg.late_ms, cfg.jitter_ms, cfg.tracker_hz, cfg.joints_hz, cfg.seconds, cfg.sigma_pos,
-           cfg.sigma_rot * 180 / M_PI, cfg.dropouts, so.pair_spacing_ms, runs);
+           cfg.sigma_rot * 180 / M_PI, cfg.dropouts, so.pair_spacing_ms, dejitter ? "on" : "off",
+           runs);
     printf("%4s %9s %9s %8s %8s %6s %8s %8s %8s %8s %8s %8s\n", "run", "coarse", "delta", "|err|",
            "std", "pairs", "base_mm", "base_deg", "tool_mm", "tool_deg", "wall_ms", "cpu_ms");
-    double se = 0, se2 = 0, emax = 0, ssd = 0, wall = 0, cpu = 0;
+    double se = 0, se2 = 0, emax = 0, ssd = 0, wall = 0, cpu = 0, jg2 = 0, jf2 = 0, jn = 0;
+    int fitted = 0;
     errs mx = {0, 0, 0, 0}, sm = {0, 0, 0, 0}, nmx = {0, 0, 0, 0}, smx = {0, 0, 0, 0},
          ssum = {0, 0, 0, 0};
     int done = 0;
@@ -159,6 +169,26 @@ int main(int argc, char **argv)
             streamsim_free(&s);
             continue;
         }
+        /* The tracker's stamps against their true instants (the simulation's grid, late by D),
+         * as given and as the clock fit makes them. */
+        int64_t *u = malloc(s.nt * sizeof *u), *fu = malloc(s.nt * sizeof *fu);
+        axyb_stream_clock ck;
+        if (u != NULL && fu != NULL) {
+            for (size_t i = 0; i < s.nt; ++i)
+                u[i] = s.tracker[i].utime;
+            if (axyb_stream_clock_fit(u, s.nt, fu, &ck, &err) == AXYB_OK) {
+                for (size_t i = 0; i < s.nt; ++i) {
+                    const double tru =
+                        (1.0e3 + (double)i / cfg.tracker_hz) * 1e6 + cfg.late_ms * 1e3;
+                    jg2 += ((double)u[i] - tru) * ((double)u[i] - tru);
+                    jf2 += ((double)fu[i] - tru) * ((double)fu[i] - tru);
+                    jn += 1;
+                }
+            }
+        }
+        free(u);
+        free(fu);
+        fitted += out.tracker_clock.state == AXYB_CLOCK_FITTED;
         errs e;
         streamsim_errors(&s, &out.result, &e.bmm, &e.bdeg, &e.tmm, &e.tdeg);
         const double d = out.tracker_late_ms - cfg.late_ms;
@@ -186,6 +216,11 @@ int main(int argc, char **argv)
     if (done == 0)
         return 1;
     const double n = (double)done;
+    if (jn > 0)
+        printf(
+            "\ntracker stamps - true instants - D: rms %.1f us as given, %.1f us after the clock "
+            "fit; the solve used fitted tracker stamps in %d of %d runs\n",
+            sqrt(jg2 / jn), sqrt(jf2 / jn), fitted, done);
     printf("\n|delta_hat - D|: rms %.4f ms, max %.4f ms (mean error %+.4f ms); mean reported "
            "std %.4f ms\n",
            sqrt(se2 / n), emax, se / n, ssd / n);

@@ -164,6 +164,243 @@ double median_step(const std::vector<double> &times)
     return d[d.size() / 2];
 }
 
+// Step 0, the clock fit (timesync.h). Each sample gets a period count k; the stamps are modelled
+// as t_i = t0 + k_i T + e_i with e_i the host's jitter, and replaced by the fitted line.
+struct ClockFit {
+    std::vector<double> fitted; // us, relative to the first stamp
+    std::vector<char> placed;   // 1: the sample's stamp is the fit's
+    axyb_stream_clock info;
+};
+
+// A line t = a + T k fitted to the pairs (k, t) in sums with centring (exact enough for the
+// counts and times of any stream: k and t are taken relative to the first sample).
+struct LineSums {
+    double n = 0, sk = 0, st = 0, skk = 0, skt = 0;
+    void add(double k, double t, double w)
+    {
+        n += w;
+        sk += w * k;
+        st += w * t;
+        skk += w * k * k;
+        skt += w * k * t;
+    }
+    bool line(double *a, double *T) const
+    {
+        if (n < 2)
+            return false;
+        const double mk = sk / n, mt = st / n;
+        const double ckk = skk - n * mk * mk, ckt = skt - n * mk * mt;
+        if (!(ckk > 0))
+            return false;
+        *T = ckt / ckk;
+        *a = mt - *T * mk;
+        return true;
+    }
+};
+
+ClockFit clock_fit(const std::vector<double> &t)
+{
+    ClockFit f;
+    std::memset(&f.info, 0, sizeof f.info);
+    const size_t n = t.size();
+    f.info.n = n;
+    f.fitted = t;
+    f.placed.assign(n, 0);
+    f.info.state = AXYB_CLOCK_SHORT;
+    f.info.period_us = median_step(t);
+    if (n < 32)
+        return f;
+    f.info.state = AXYB_CLOCK_IRREGULAR;
+    const double T0 = f.info.period_us;
+    if (!(T0 > 0))
+        return f;
+    // Period counts. Bootstrap: the phase of the first samples on the median step's grid (the
+    // circular mean, robust to the first stamp's own jitter), their counts, a line through them.
+    // Then each sample's count from the line through the last M placed samples (extrapolated by
+    // at most a gap: its error grows far slower than the period), which follows a drifting rate.
+    const size_t m0 = std::min<size_t>(n, 128);
+    double cs = 0, sn = 0;
+    for (size_t i = 0; i < m0; ++i) {
+        const double ph = 2.0 * M_PI * std::fmod(t[i] - t[0], T0) / T0;
+        cs += std::cos(ph);
+        sn += std::sin(ph);
+    }
+    double a = t[0] + std::atan2(sn, cs) / (2.0 * M_PI) * T0, T = T0;
+    std::vector<double> k(n, 0.0);
+    std::vector<char> ok(n, 0);
+    for (int pass = 0; pass < 2; ++pass) {
+        LineSums ls;
+        for (size_t i = 0; i < m0; ++i) {
+            k[i] = std::nearbyint((t[i] - a) / T);
+            ls.add(k[i], t[i], 1.0);
+        }
+        if (!ls.line(&a, &T) || !(T > 0))
+            return f;
+    }
+    // A sample whose rounding repeats the previous placed sample's count (one of the two is
+    // delayed past half a period) leaves only the one nearer its grid point placed.
+    const size_t M = 400;
+    std::vector<size_t> ring; // the placed samples; ring[head..] are in the running fit
+    ring.reserve(n);
+    size_t head = 0;
+    LineSums run;
+    double last_k = -INFINITY, last_r = 0.0;
+    for (size_t i = 0; i < n; ++i) {
+        double ra = a, rT = T;
+        // The bootstrap's line until the running one has as many samples: a line's error at
+        // its newest end is 2 rms / sqrt(its samples), which must stay well inside the margin
+        // between the jitter and half a period.
+        if (run.n >= (double)m0 && !run.line(&ra, &rT))
+            return f;
+        const double ki = std::nearbyint((t[i] - ra) / rT);
+        const double r = t[i] - (ra + rT * ki);
+        if (ki < last_k)
+            continue;
+        if (ki == last_k) {
+            if (std::fabs(r) >= std::fabs(last_r))
+                continue;
+            const size_t o = ring.back();
+            ok[o] = 0;
+            if (ring.size() > head)
+                run.add(k[o], t[o], -1.0);
+            ring.pop_back();
+        }
+        k[i] = ki;
+        ok[i] = 1;
+        last_k = ki;
+        last_r = r;
+        ring.push_back(i);
+        run.add(ki, t[i], 1.0);
+        if (ring.size() - head > M) {
+            const size_t o = ring[head++];
+            run.add(k[o], t[o], -1.0);
+        }
+    }
+    // The local line at each placed sample: least squares over the placed samples within
+    // +-H periods (10 s: a line's error at the ends of its window is twice its mean's, and the
+    // mean stamp error goes straight into delta; a crystal's rate wanders far slower), from prefix
+    // sums of the residuals about one global line (small numbers, so the differences of prefix sums
+    // keep their precision).
+    std::vector<size_t> idx;
+    for (size_t i = 0; i < n; ++i)
+        if (ok[i])
+            idx.push_back(i);
+    if (idx.size() < 32)
+        return f;
+    LineSums g;
+    for (size_t i : idx)
+        g.add(k[i] - k[idx[0]], t[i] - t[idx[0]], 1.0);
+    double ga, gT;
+    if (!g.line(&ga, &gT) || !(gT > 0))
+        return f;
+    const double k00 = k[idx[0]], t00 = t[idx[0]];
+    const size_t np = idx.size();
+    std::vector<double> kk(np), u(np);
+    for (size_t j = 0; j < np; ++j) {
+        kk[j] = k[idx[j]] - k00;
+        u[j] = t[idx[j]] - t00 - (ga + gT * kk[j]);
+    }
+    const double H = std::max(16.0, std::nearbyint(10e6 / gT));
+    std::vector<double> fit(np);
+    auto local = [&](const std::vector<char> &use) {
+        // Prefix sums of 1, k, u, k^2, k u over the samples in use.
+        std::vector<double> P0(np + 1, 0), P1(np + 1, 0), P2(np + 1, 0), P3(np + 1, 0),
+            P4(np + 1, 0);
+        for (size_t j = 0; j < np; ++j) {
+            const double w = use[j] ? 1.0 : 0.0;
+            P0[j + 1] = P0[j] + w;
+            P1[j + 1] = P1[j] + w * kk[j];
+            P2[j + 1] = P2[j] + w * u[j];
+            P3[j + 1] = P3[j] + w * kk[j] * kk[j];
+            P4[j + 1] = P4[j] + w * kk[j] * u[j];
+        }
+        size_t lo = 0, hi = 0;
+        for (size_t j = 0; j < np; ++j) {
+            while (kk[lo] < kk[j] - H)
+                ++lo;
+            while (hi < np && kk[hi] <= kk[j] + H)
+                ++hi;
+            LineSums w;
+            w.n = P0[hi] - P0[lo];
+            w.sk = P1[hi] - P1[lo];
+            w.st = P2[hi] - P2[lo];
+            w.skk = P3[hi] - P3[lo];
+            w.skt = P4[hi] - P4[lo];
+            double la = 0, lT = 0;
+            fit[j] = w.line(&la, &lT) ? la + lT * kk[j] : (w.n > 0 ? w.st / w.n : 0.0);
+        }
+    };
+    std::vector<char> use(np, 1);
+    local(use);
+    std::vector<double> ar(np);
+    for (size_t j = 0; j < np; ++j)
+        ar[j] = std::fabs(u[j] - fit[j]);
+    std::vector<double> tmp = ar;
+    std::nth_element(tmp.begin(), tmp.begin() + (long)(np / 2), tmp.end());
+    double sig = 1.4826 * tmp[np / 2];
+    // Inliers: within 4 rms (1 us at least: integer stamps of a jitter-free clock), refitted
+    // without the rest so that a few delayed stamps do not pull the line.
+    const double lim = std::max(4.0 * sig, 1.0);
+    for (size_t j = 0; j < np; ++j)
+        use[j] = ar[j] <= lim ? 1 : 0;
+    local(use);
+    for (size_t j = 0; j < np; ++j)
+        ar[j] = std::fabs(u[j] - fit[j]);
+    tmp = ar;
+    std::nth_element(tmp.begin(), tmp.begin() + (long)(np / 2), tmp.end());
+    sig = 1.4826 * tmp[np / 2];
+    f.info.period_us = gT;
+    f.info.residual_rms_us = sig;
+    // Placed: within 4 rms of the local line, and less than 0.45 periods off it (nearer half a
+    // period the count itself is in doubt).
+    const double place = std::min(std::max(4.0 * sig, 1.0), 0.45 * gT);
+    size_t kept = n - np;
+    for (size_t j = 0; j < np; ++j)
+        if (ar[j] > place)
+            ++kept;
+    f.info.kept = kept;
+    if (sig > 0.22 * gT || (double)kept > 0.05 * (double)n)
+        return f;
+    double shift = 0.0;
+    for (size_t j = 0; j < np; ++j) {
+        if (ar[j] > place)
+            continue;
+        const size_t i = idx[j];
+        f.fitted[i] = t00 + ga + gT * kk[j] + fit[j];
+        f.placed[i] = 1;
+        shift = std::max(shift, std::fabs(f.fitted[i] - t[i]));
+    }
+    f.info.max_shift_us = shift;
+    f.info.state = AXYB_CLOCK_FITTED;
+    return f;
+}
+
+// The clock fit of a stream of int64 stamps into int64 stamps; the stamps stay as given unless
+// the fit holds and its rounded stamps increase strictly.
+axyb_stream_clock fit_stamps(const int64_t *utime, size_t n, std::vector<int64_t> *out)
+{
+    // Times relative to the first stamp: a CLOCK_REALTIME utime (~1.7e15 us) as a double would
+    // keep only quarter microseconds, and its products in the sums far less.
+    std::vector<double> t(n);
+    for (size_t i = 0; i < n; ++i)
+        t[i] = (double)(utime[i] - utime[0]);
+    ClockFit f = clock_fit(t);
+    out->resize(n);
+    for (size_t i = 0; i < n; ++i)
+        (*out)[i] = utime[0] + (int64_t)std::llround(f.fitted[i]);
+    if (f.info.state == AXYB_CLOCK_FITTED)
+        for (size_t i = 1; i < n; ++i)
+            if ((*out)[i] <= (*out)[i - 1]) {
+                f.info.state = AXYB_CLOCK_IRREGULAR;
+                f.info.max_shift_us = 0.0;
+                break;
+            }
+    if (f.info.state != AXYB_CLOCK_FITTED)
+        for (size_t i = 0; i < n; ++i)
+            (*out)[i] = utime[i];
+    return f.info;
+}
+
 // Angular speed norms of a sequence of rotations: for each sample i, the rotation to sample
 // j = i + stride (stride samples of the median step span win_us; no gap or dropout between them),
 // |Log(R_i^T R_j)| / (t_j - t_i), placed at the midpoint.
@@ -664,6 +901,45 @@ axyb_status solve_at(const axyb_robot_model *model, const axyb_stream_pose *tr, 
     return axyb_solve(pairs.data(), pairs.size(), &opt->solve, &out->result, res->data(), err);
 }
 
+// Steps 1 and 2 on the given streams: the coarse offset, the solve at it, the refinement (when
+// opt->refine); out's offset fields and, at the coarse offset, its solve; f the refined state.
+axyb_status offset_and_refine(const axyb_robot_model *model, const axyb_stream_pose *tr, size_t nt,
+                              const axyb_stream_joints *js, size_t nj,
+                              const axyb_stream_options *opt, axyb_stream_result *out,
+                              std::vector<axyb_residual> *res, Fine *f, axyb_error *err)
+{
+    double c = 0.0, peak = 0.0;
+    axyb_status s = coarse(model, tr, nt, js, nj, opt, &c, &peak, err);
+    if (s != AXYB_OK)
+        return s;
+    out->coarse_ms = c;
+    out->coarse_peak = peak;
+    out->tracker_late_ms = c;
+    out->std_ms = 0.0;
+    out->iterations = 0;
+    if (cancelled(opt, err, "after the cross-correlation"))
+        return AXYB_ECANCELLED;
+    // The ML solve at the coarse offset starts the joint refinement.
+    s = solve_at(model, tr, nt, js, nj, c, opt, out, res, err);
+    if (s != AXYB_OK || !opt->refine)
+        return s;
+    *f = Fine();
+    f->delta_ms = c;
+    f->Y = pose_from(out->result.Y);
+    f->T = pose_from(out->result.X).inverse();
+    f->sigma_rot = out->result.sigma_rot > 0 ? out->result.sigma_rot
+                                             : std::max(out->result.rms_rotation, 1e-9);
+    f->sigma_pos = out->result.sigma_pos > 0 ? out->result.sigma_pos
+                                             : std::max(out->result.rms_position, 1e-9);
+    s = refine_offset(model, tr, nt, js, nj, opt, f, err);
+    if (s != AXYB_OK)
+        return s;
+    out->tracker_late_ms = f->delta_ms;
+    out->std_ms = f->std_ms;
+    out->iterations = f->iterations;
+    return clear_error(err);
+}
+
 } // namespace
 } // namespace axyb
 
@@ -685,6 +961,7 @@ void axyb_stream_options_default(axyb_stream_options *opt)
     opt->min_speed = 0.05;
     opt->max_iterations = 20;
     opt->refine = 1;
+    opt->dejitter = 1;
     axyb_options_default(&opt->solve);
 }
 
@@ -744,6 +1021,32 @@ axyb_status axyb_stream_check_joints(const axyb_stream_joints *joints, size_t nj
                                  joints[i].q[j]);
     }
     return clear_error(err);
+}
+
+axyb_status axyb_stream_clock_fit(const int64_t *utime, size_t n, int64_t *fitted,
+                                  axyb_stream_clock *info, axyb_error *err)
+{
+    try {
+        if ((utime == nullptr && n > 0) || (fitted == nullptr && n > 0) || info == nullptr)
+            return set_error(err, AXYB_EINVAL, -1, "axyb_stream_clock_fit: NULL argument");
+        for (size_t i = 1; i < n; ++i)
+            if (utime[i] <= utime[i - 1])
+                return set_error(err, AXYB_EINPUT, (int)i,
+                                 "sample %zu: utime %lld is not after the previous sample's %lld "
+                                 "(times must increase strictly)",
+                                 i, (long long)utime[i], (long long)utime[i - 1]);
+        std::vector<int64_t> out;
+        if (n == 0) {
+            std::memset(info, 0, sizeof *info);
+            info->state = AXYB_CLOCK_SHORT;
+            return clear_error(err);
+        }
+        *info = fit_stamps(utime, n, &out);
+        std::memcpy(fitted, out.data(), n * sizeof *fitted);
+        return clear_error(err);
+    } catch (const std::bad_alloc &) {
+        return set_error(err, AXYB_ENOMEM, -1, "axyb_stream_clock_fit: out of memory");
+    }
 }
 
 axyb_status axyb_stream_interpolate(const axyb_stream_joints *joints, size_t nj, int njoints,
@@ -821,38 +1124,88 @@ axyb_status axyb_stream_solve(const axyb_robot_model *model, const axyb_stream_p
         axyb_status s = check_common(model, tracker, nt, joints, nj, opt, err);
         if (s != AXYB_OK)
             return s;
-        double c = 0.0, peak = 0.0;
-        s = coarse(model, tracker, nt, joints, nj, opt, &c, &peak, err);
-        if (s != AXYB_OK)
-            return s;
-        out->coarse_ms = c;
-        out->coarse_peak = peak;
-        out->tracker_late_ms = c;
-        if (cancelled(opt, err, "after the cross-correlation"))
-            return AXYB_ECANCELLED;
+        out->tracker_clock.n = nt;
+        out->joints_clock.n = nj;
+        // Step 0: the streams with their fitted clocks' stamps, where they are periodic (sample
+        // indices stay those of the caller's arrays).
+        std::vector<axyb_stream_pose> tr_fit;
+        std::vector<axyb_stream_joints> js_fit;
+        if (opt->dejitter) {
+            std::vector<int64_t> u(std::max(nt, nj));
+            for (size_t i = 0; i < nt; ++i)
+                u[i] = tracker[i].utime;
+            std::vector<int64_t> f;
+            out->tracker_clock = fit_stamps(u.data(), nt, &f);
+            if (out->tracker_clock.state == AXYB_CLOCK_FITTED) {
+                tr_fit.assign(tracker, tracker + nt);
+                for (size_t i = 0; i < nt; ++i)
+                    tr_fit[i].utime = f[i];
+            }
+            for (size_t i = 0; i < nj; ++i)
+                u[i] = joints[i].utime;
+            out->joints_clock = fit_stamps(u.data(), nj, &f);
+            if (out->joints_clock.state == AXYB_CLOCK_FITTED) {
+                js_fit.assign(joints, joints + nj);
+                for (size_t i = 0; i < nj; ++i)
+                    js_fit[i].utime = f[i];
+            }
+            if (cancelled(opt, err, "after the clock fit"))
+                return AXYB_ECANCELLED;
+        }
+        const axyb_stream_pose *tr = tr_fit.empty() ? tracker : tr_fit.data();
+        const axyb_stream_joints *js = js_fit.empty() ? joints : js_fit.data();
         std::vector<axyb_residual> res;
-        // The ML solve at the coarse offset starts the joint refinement.
-        s = solve_at(model, tracker, nt, joints, nj, c, opt, out, &res, err);
+        Fine f;
+        s = offset_and_refine(model, tr, nt, js, nj, opt, out, &res, &f, err);
         if (s != AXYB_OK)
             return s;
-        if (opt->refine) {
-            Fine f;
-            f.delta_ms = c;
-            f.Y = pose_from(out->result.Y);
-            f.T = pose_from(out->result.X).inverse();
-            f.sigma_rot = out->result.sigma_rot > 0 ? out->result.sigma_rot
-                                                    : std::max(out->result.rms_rotation, 1e-9);
-            f.sigma_pos = out->result.sigma_pos > 0 ? out->result.sigma_pos
-                                                    : std::max(out->result.rms_position, 1e-9);
-            s = refine_offset(model, tracker, nt, joints, nj, opt, &f, err);
+        // The fitted stamps are a model of the sensor's clock; the pairs judge it. A stream
+        // sampled at irregular instants but stamped truly (a software-timed sampler) can look
+        // periodic with jitter when its irregularity is small against the period: its fitted
+        // stamps are then wrong by that irregularity, and the poses fit them worse than the given
+        // ones. At the refined X, Y and delta, the cost (the whitened residuals of the
+        // refinement's pairs) with each stream's given stamps against its fitted ones; a stream
+        // whose given stamps fit better gets them back (state AXYB_CLOCK_REJECTED) and steps 1-2
+        // run again. With jitter the fitted stamps win by far: 1 ms at 200 mm/s is 0.2 mm per
+        // pair against the tracker's ~0.05 mm.
+        if (opt->refine && (!tr_fit.empty() || !js_fit.empty())) {
+            std::vector<Selected> sel;
+            s = select(model, tr, nt, js, nj, f.delta_ms, opt, 2.0 * opt->max_gap_ms * kUsPerMs,
+                       &sel, nullptr, err);
             if (s != AXYB_OK)
                 return s;
-            out->tracker_late_ms = f.delta_ms;
-            out->std_ms = f.std_ms;
-            out->iterations = f.iterations;
+            const double c_fit = cost_at(model, tr, js, nj, sel, f, f.T, f.Y, f.delta_ms);
+            bool redo = false;
+            if (!tr_fit.empty() &&
+                !(cost_at(model, tracker, js, nj, sel, f, f.T, f.Y, f.delta_ms) >= c_fit)) {
+                out->tracker_clock.state = AXYB_CLOCK_REJECTED;
+                tr = tracker;
+                redo = true;
+            }
+            if (!js_fit.empty() && !(cost_at(model, tr_fit.empty() ? tracker : tr_fit.data(),
+                                             joints, nj, sel, f, f.T, f.Y, f.delta_ms) >= c_fit)) {
+                out->joints_clock.state = AXYB_CLOCK_REJECTED;
+                js = joints;
+                redo = true;
+            }
+            if (redo) {
+                s = offset_and_refine(model, tr, nt, js, nj, opt, out, &res, &f, err);
+                if (s != AXYB_OK)
+                    return s;
+            }
+        }
+        if (opt->refine) {
+            // The fitted stamps' own error is common to many pairs, and a common stamp error is
+            // an offset: their mean's variance (rms^2 / n per fitted stream) adds to delta's.
+            double v = out->std_ms * out->std_ms;
+            if (tr != tracker)
+                v += std::pow(out->tracker_clock.residual_rms_us / kUsPerMs, 2) / (double)nt;
+            if (js != joints)
+                v += std::pow(out->joints_clock.residual_rms_us / kUsPerMs, 2) / (double)nj;
+            out->std_ms = std::sqrt(v);
             if (cancelled(opt, err, "before the last solve"))
                 return AXYB_ECANCELLED;
-            s = solve_at(model, tracker, nt, joints, nj, f.delta_ms, opt, out, &res, err);
+            s = solve_at(model, tr, nt, js, nj, f.delta_ms, opt, out, &res, err);
             if (s != AXYB_OK)
                 return s;
         }

@@ -42,6 +42,9 @@ typedef struct streamsim_config {
     double sigma_rot; /* tracker rotation noise (rad) */
     int dropouts;     /* number of 150 ms invisible stretches */
     double amplitude; /* rad, scale of the joint motion (default 0.5 when 0) */
+    double irregular; /* > 0: the tracker samples at irregular true instants, i/tracker_hz plus
+                         U[-irregular/2, irregular/2] periods (a software-timed sampler; its
+                         stamps then follow no clock); 0: on its period */
     uint64_t seed;
 } streamsim_config;
 
@@ -124,7 +127,9 @@ static inline int streamsim_make(const streamsim_config *cfg, streamsim *s)
     for (int d = 0; d < nd; ++d)
         drop_at[d] = cfg->seconds * (d + 0.5) / nd;
     for (size_t i = 0; i < s->nt; ++i) {
-        const double t = (double)i / cfg->tracker_hz; /* true instant */
+        double t = (double)i / cfg->tracker_hz; /* true instant */
+        if (cfg->irregular > 0)
+            t += cfg->irregular * (streamsim_uniform(&r) - 0.5) / cfg->tracker_hz;
         double jit = cfg->jitter_ms * streamsim_normal(&r);
         if (jit > 2.0 * cfg->jitter_ms)
             jit = 2.0 * cfg->jitter_ms;

@@ -19,6 +19,19 @@
  *  3. Final: pairs formed at the refined delta and solved with axyb_solve (opt->solve), so the
  *     result, residuals and uniqueness diagnostics are exactly those of a station solve.
  *
+ *  0. Stamps (axyb_stream_clock_fit, opt->dejitter): a tracker or a robot controller samples on
+ *     its own crystal clock at a fixed period; the host stamps what it receives, adding jitter.
+ *     Each stream's stamps are fitted with utime_k ~ t0 + k T (k the sample's period count, from
+ *     the stamps' rounding to a running fit, so that gaps and dropouts keep their places; the
+ *     line fitted locally over +-10 s, so a slowly drifting clock is followed), and the fitted
+ *     stamps replace the host's. The idea is that of passive synchronisation (Olson, "A passive
+ *     solution to the sensor synchronization problem", IROS 2010) without sensor-side stamps:
+ *     the sensor's clock is known only through its period. 1 ms of jitter at 200 Hz becomes
+ *     ~0.02 ms. A stream that is not periodic (residuals not small against the
+ *     period, a rate change, irregular spacing) keeps its stamps, and the result says so; so
+ *     does one whose fitted stamps the pairs fit worse than its given ones, at the refined
+ *     X, Y and delta (then steps 1-2 run again on the given stamps).
+ *
  * A constant offset is observable only while the robot moves, best with changing speeds; at rest
  * it is invisible (that is why stop-and-go stations never needed it).
  *
@@ -71,6 +84,9 @@ typedef struct axyb_stream_options {
                                offset is unobservable: AXYB_EDEGENERATE "no motion" (default 0.05) */
     int max_iterations;     /* Gauss-Newton iterations of the fine step (default 20) */
     int refine;             /* 0: coarse offset only, no joint refinement (default 1) */
+    int dejitter;           /* 1: replace each periodic stream's stamps by its fitted clock's
+                               (step 0 above, axyb_stream_clock_fit); 0: use the stamps as given
+                               (default 1) */
     axyb_options solve;     /* the solve at the offset (axyb_options_default) */
     /* Optional: polled between the solve's steps (the cross-correlation, every Gauss-Newton
      * iteration, each solve at an offset; well under a tenth of the call apart). A nonzero return
@@ -91,15 +107,40 @@ typedef struct axyb_stream_rejects {
     size_t spacing;   /* fewer than the stride's samples after the previous pair */
 } axyb_stream_rejects;
 
+/* What the clock fit (step 0) did to one stream. */
+typedef enum axyb_clock_state {
+    AXYB_CLOCK_OFF = 0,       /* not tried (opt->dejitter = 0) */
+    AXYB_CLOCK_FITTED = 1,    /* the stamps were replaced by the fitted clock's */
+    AXYB_CLOCK_SHORT = 2,     /* too few samples (< 32) for a fit: stamps left alone */
+    AXYB_CLOCK_IRREGULAR = 3, /* not periodic (see axyb_stream_clock_fit): stamps left alone */
+    AXYB_CLOCK_REJECTED = 4   /* fitted, but the pairs fit the given stamps better (a sampler at
+                                 irregular instants with true stamps): stamps left alone */
+} axyb_clock_state;
+
+typedef struct axyb_stream_clock {
+    axyb_clock_state state;
+    double period_us;       /* the fitted period (the median step when not fitted) */
+    double residual_rms_us; /* robust rms (1.4826 MAD) of the stamps about the fitted clock: the
+                               host's jitter, when the model holds */
+    double max_shift_us;    /* the largest |fitted - given| stamp change (0 when not fitted by
+                               axyb_stream_clock_fit) */
+    size_t kept;            /* samples whose stamps were kept: too far off the grid to place
+                               surely (beyond 4 rms or 0.4 period), or out of order */
+    size_t n;               /* samples in the stream */
+} axyb_stream_clock;
+
 typedef struct axyb_stream_result {
     double tracker_late_ms; /* the estimate of delta (see the top of this file) */
-    double std_ms;          /* its standard deviation (0 when refine = 0) */
+    double std_ms;          /* its standard deviation (0 when refine = 0): the refinement's,
+                               and that of the fitted stamps' mean (a common stamp error is an
+                               offset) */
     double coarse_ms;       /* the cross-correlation estimate */
     double coarse_peak;     /* the normalised correlation at the peak (-1..1) */
     int iterations;         /* Gauss-Newton iterations of the fine step */
     size_t pairs;           /* pairs at tracker_late_ms, the ones result was solved from */
     axyb_stream_rejects rejects;
-    axyb_result result; /* axyb_solve of the pairs at tracker_late_ms */
+    axyb_stream_clock tracker_clock, joints_clock; /* step 0, per stream */
+    axyb_result result;                            /* axyb_solve of the pairs at tracker_late_ms */
 } axyb_stream_result;
 
 /* Validation of one stream (the solve calls them too; tools call them first to map a sample
@@ -111,6 +152,19 @@ axyb_status axyb_stream_check_tracker(const axyb_stream_pose *tracker, size_t nt
                                       axyb_error *err);
 axyb_status axyb_stream_check_joints(const axyb_stream_joints *joints, size_t nj, int njoints,
                                      axyb_error *err);
+
+/* Step 0 on one stream's stamps utime[0..n-1] (strictly increasing): the clock fit described at
+ * the top. fitted[0..n-1] receives the stamps to use (the given ones when info->state is not
+ * AXYB_CLOCK_FITTED; fitted may be utime itself). The stream counts as periodic when the robust
+ * rms of the stamps about the fit is at most 0.22 of the period (beyond, a stamp falls into its
+ * neighbour's period too often to count periods surely), at most 5% of the samples lie further
+ * than 0.4 periods off the grid or out of order, and the fitted stamps increase strictly;
+ * otherwise state AXYB_CLOCK_IRREGULAR and the stamps stay. Samples off the grid by more than
+ * 4 rms (a stamp delayed by the host more than its jitter explains) are kept as given: the fit
+ * cannot tell a late stamp from a late sample. AXYB_EINVAL for NULL arguments, AXYB_EINPUT (with
+ * err->index) for stamps that do not increase. */
+axyb_status axyb_stream_clock_fit(const int64_t *utime, size_t n, int64_t *fitted,
+                                  axyb_stream_clock *info, axyb_error *err);
 
 /* The joint values at joint-clock time t_us (piecewise-cubic Hermite, see the top); AXYB_EINPUT
  * when t_us lies outside [joints[1].utime, joints[nj-2].utime] (the cubic needs a neighbour on
