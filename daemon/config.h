@@ -109,6 +109,7 @@ typedef struct config {
     double cont_max_rate_hz;      /* samples per second per stream the window is sized for */
     double cont_max_offset_ms;    /* |offset| the cross-correlation searches */
     double cont_pair_spacing_ms;  /* least time between two continuous pairs */
+    int cont_dejitter;            /* fit each periodic stream's clock to its stamps (timesync.h) */
 
     /* [commands] */
     int commands_enabled;

@@ -162,6 +162,7 @@ static void settings_from(continuous *c, const config *cfg)
     axyb_stream_options_default(&c->opt);
     c->opt.max_offset_ms = cfg->cont_max_offset_ms;
     c->opt.pair_spacing_ms = cfg->cont_pair_spacing_ms;
+    c->opt.dejitter = cfg->cont_dejitter;
     axyb_method m;
     axyb_error e;
     if (axyb_method_from_name(cfg->method, &m, &e) == AXYB_OK)

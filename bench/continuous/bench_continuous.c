@@ -12,7 +12,7 @@
  *
  * Run: build/bench/continuous/bench_continuous [--seconds 60] [--offset-ms 23] [--jitter-ms 1]
  *      [--tracker-hz 200] [--joints-hz 250] [--interval-s 10] [--pair-spacing-ms 20]
- *      [--port 7861] [--only continuous|stations]
+ *      [--dejitter 1|0] [--port 7861] [--only continuous|stations]
  * Prints figures; never passes or fails on them. */
 #include <fcntl.h>
 #include <math.h>
@@ -169,6 +169,7 @@ static void pump(lcm_t *lcm, double s)
 
 typedef struct params {
     double seconds, offset_ms, jitter_ms, tracker_hz, joints_hz, interval_s, spacing_ms;
+    int dejitter;
     int port;
 } params;
 
@@ -232,9 +233,9 @@ static void run(const params *P, int continuous, const char *dir)
     fprintf(f,
             "[lcm]\nurl = %s\n\n[robot]\nmodel = puma560\n\n[state]\ndirectory = %s\n\n"
             "[station]\nmode = %s\n\n[continuous]\nwindow_s = %g\nsolve_interval_s = %g\n"
-            "pair_spacing_ms = %g\n",
+            "pair_spacing_ms = %g\ndejitter = %s\n",
             url, state, continuous ? "continuous" : "stations", P->seconds < 5 ? 5 : P->seconds,
-            P->interval_s, P->spacing_ms);
+            P->interval_s, P->spacing_ms, P->dejitter ? "true" : "false");
     fclose(f);
 
     lcm_t *lcm = lcm_create(url);
@@ -352,7 +353,7 @@ static void run(const params *P, int continuous, const char *dir)
 
 int main(int argc, char **argv)
 {
-    params P = {60, 23, 1, 200, 250, 10, 20, 7861};
+    params P = {60, 23, 1, 200, 250, 10, 20, 1, 7861};
     const char *only = NULL;
     for (int i = 1; i + 1 < argc; i += 2) {
         const char *o = argv[i], *v = argv[i + 1];
@@ -370,6 +371,8 @@ int main(int argc, char **argv)
             P.interval_s = atof(v);
         else if (strcmp(o, "--pair-spacing-ms") == 0)
             P.spacing_ms = atof(v);
+        else if (strcmp(o, "--dejitter") == 0)
+            P.dejitter = atoi(v);
         else if (strcmp(o, "--port") == 0)
             P.port = atoi(v);
         else if (strcmp(o, "--only") == 0)

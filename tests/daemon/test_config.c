@@ -121,6 +121,22 @@ static void test_defaults_and_shipped_file(void **state)
     assert_int_equal(shipped.drift_enabled, def.drift_enabled);
     assert_near(shipped.drift_alpha, def.drift_alpha, 0);
     assert_int_equal(shipped.drift_consecutive, def.drift_consecutive);
+    assert_int_equal(shipped.cont_dejitter, def.cont_dejitter);
+}
+
+/* [continuous] dejitter (issue 13, the clock fit of timesync.h): default on, a boolean. */
+static void test_continuous_dejitter(void **state)
+{
+    (void)state;
+    config def;
+    config_default(&def);
+    assert_int_equal(def.cont_dejitter, 1);
+    assert_int_equal(parse("[continuous]\ndejitter = false\n"), 0);
+    assert_int_equal(cfg.cont_dejitter, 0);
+    assert_int_equal(parse("[continuous]\ndejitter = true\n"), 0);
+    assert_int_equal(cfg.cont_dejitter, 1);
+    assert_int_equal(parse("[continuous]\n\ndejitter = maybe\n"), -1);
+    expect_error(3, "not a boolean");
 }
 
 /* [drift] (issue 12): the keys, their defaults and their errors with lines. */
@@ -465,6 +481,7 @@ int main(void)
         cmocka_unit_test(test_kinematics_keys),
         cmocka_unit_test(test_defaults_and_shipped_file),
         cmocka_unit_test(test_drift_keys),
+        cmocka_unit_test(test_continuous_dejitter),
         cmocka_unit_test(test_batch_ms_range),
         cmocka_unit_test(test_flood_keys_and_url),
         cmocka_unit_test(test_all_keys),

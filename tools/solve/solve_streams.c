@@ -38,6 +38,57 @@ static int print_json(char *json)
     return S_OK;
 }
 
+/* How the solve treated a stream's stamps (timesync.h, step 0), for the report line. */
+static const char *clock_word(axyb_clock_state s)
+{
+    switch (s) {
+    case AXYB_CLOCK_FITTED:
+        return "fitted to their clock";
+    case AXYB_CLOCK_SHORT:
+        return "as given (too few to fit)";
+    case AXYB_CLOCK_IRREGULAR:
+        return "as given (not periodic)";
+    case AXYB_CLOCK_REJECTED:
+        return "as given (the pairs fit them better than the clock's)";
+    default:
+        return "as given";
+    }
+}
+
+/* A stream's stamps replaced by its fitted clock's, as axyb_stream_solve did; 0, or -1 out of
+ * memory. */
+static int refit_tracker(axyb_stream_pose *p, size_t n)
+{
+    int64_t *u = malloc((n ? n : 1) * sizeof *u);
+    if (u == NULL)
+        return -1;
+    for (size_t i = 0; i < n; ++i)
+        u[i] = p[i].utime;
+    axyb_stream_clock ck;
+    axyb_error err;
+    if (axyb_stream_clock_fit(u, n, u, &ck, &err) == AXYB_OK)
+        for (size_t i = 0; i < n; ++i)
+            p[i].utime = u[i];
+    free(u);
+    return 0;
+}
+
+static int refit_joints(axyb_stream_joints *p, size_t n)
+{
+    int64_t *u = malloc((n ? n : 1) * sizeof *u);
+    if (u == NULL)
+        return -1;
+    for (size_t i = 0; i < n; ++i)
+        u[i] = p[i].utime;
+    axyb_stream_clock ck;
+    axyb_error err;
+    if (axyb_stream_clock_fit(u, n, u, &ck, &err) == AXYB_OK)
+        for (size_t i = 0; i < n; ++i)
+            p[i].utime = u[i];
+    free(u);
+    return 0;
+}
+
 int solve_streams(const char *tname, const char *tracker_text, size_t tlen, const char *jname,
                   const char *joints_text, size_t jlen, const axyb_robot_model *model,
                   const axyb_options *opt, double max_offset_ms)
@@ -103,7 +154,15 @@ int solve_streams(const char *tname, const char *tracker_text, size_t tlen, cons
             rc = degenerate ? S_DEGENERATE : st == AXYB_EINPUT ? S_INPUT : S_FAIL;
         goto done;
     }
-    /* The same selection again, for the tracker line of each pair's residual. */
+    /* The same selection again, for the tracker line of each pair's residual: on the stamps the
+     * solve used (its clock fit, where it kept one; the fit is deterministic). */
+    if ((out.tracker_clock.state == AXYB_CLOCK_FITTED &&
+         refit_tracker(ts.samples, ts.count) != 0) ||
+        (out.joints_clock.state == AXYB_CLOCK_FITTED && refit_joints(js.samples, js.count) != 0)) {
+        fputs("axyb-solve: out of memory\n", stderr);
+        rc = S_FAIL;
+        goto done;
+    }
     size_t m = 0;
     if (axyb_stream_pairs(model, ts.samples, ts.count, js.samples, js.count, out.tracker_late_ms,
                           &so, pairs, src, ts.count, &m, NULL, &err) != AXYB_OK ||
@@ -119,6 +178,12 @@ int solve_streams(const char *tname, const char *tracker_text, size_t tlen, cons
             "pairs from %zu tracker and %zu joint samples\n",
             out.tracker_late_ms, out.std_ms, out.coarse_ms, out.coarse_peak, out.pairs, ts.count,
             js.count);
+    fprintf(stderr,
+            "axyb-solve: stamps: tracker %s (period %.1f us, jitter rms %.0f us), joints %s "
+            "(period %.1f us, jitter rms %.0f us)\n",
+            clock_word(out.tracker_clock.state), out.tracker_clock.period_us,
+            out.tracker_clock.residual_rms_us, clock_word(out.joints_clock.state),
+            out.joints_clock.period_us, out.joints_clock.residual_rms_us);
     char *json = axyb_calibration_json_lines(&out.result, res, m, lines);
     char *with = json ? axyb_time_offset_json_append(json, out.tracker_late_ms, out.std_ms) : NULL;
     free(json);
