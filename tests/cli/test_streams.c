@@ -177,6 +177,9 @@ static void example_streams(void **state)
     assert_true(json_array_size(pp) > 300);
     assert_true(json_integer_value(json_object_get(json_array_get(pp, 0), "line")) >= 6);
     assert_non_null(strstr(r.err, "tracker late by"));
+    /* The examples' tracker is periodic with 0.5 ms of jitter: the solve used its clock's
+     * stamps, and the residual lines above come from the same selection on them. */
+    assert_non_null(strstr(r.err, "stamps: tracker fitted to their clock"));
     json_decref(out);
     json_decref(truth);
     run_free(&r);
