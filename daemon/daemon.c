@@ -102,6 +102,23 @@ void daemon_save_calibration(axybd *d)
     free(json);
 }
 
+/* How the continuous solve took a stream's stamps (timesync.h, step 0), for the log. */
+static const char *clock_word(axyb_clock_state s)
+{
+    switch (s) {
+    case AXYB_CLOCK_FITTED:
+        return "fitted to its clock";
+    case AXYB_CLOCK_IRREGULAR:
+        return "as given, not periodic";
+    case AXYB_CLOCK_REJECTED:
+        return "as given, fit better than the clock's";
+    case AXYB_CLOCK_SHORT:
+        return "as given, too few";
+    default:
+        return "as given";
+    }
+}
+
 /* One calibrated model file, atomically like the other state files; 0 or -1 (last_error set). */
 static int save_model_file(axybd *d, const char *name, char *text, const char *why)
 {
@@ -305,10 +322,13 @@ void daemon_continuous(axybd *d, int64_t now)
     }
     daemon_log("continuous: tracker late %.3f ms (std %.3f, coarse %.2f), %zu pairs from %zu "
                "tracker / %zu joint samples (%.1f s), rms %.3g / %.4f deg; solve %.0f ms (cpu "
-               "%.0f ms) on the worker, window copy %.2f ms on the loop",
+               "%.0f ms) on the worker, window copy %.2f ms on the loop; stamps: tracker %s "
+               "(jitter rms %.0f us), joints %s (%.0f us)",
                r.r.tracker_late_ms, r.r.std_ms, r.r.coarse_ms, r.r.pairs, r.tracker_samples,
                r.joint_samples, r.window_s, r.r.result.rms_position,
-               r.r.result.rms_rotation * 180 / M_PI, r.solve_ms, r.cpu_ms, r.copy_ms);
+               r.r.result.rms_rotation * 180 / M_PI, r.solve_ms, r.cpu_ms, r.copy_ms,
+               clock_word(r.r.tracker_clock.state), r.r.tracker_clock.residual_rms_us,
+               clock_word(r.r.joints_clock.state), r.r.joints_clock.residual_rms_us);
     publish_calibration(d);
     daemon_save_calibration(d);
 }
