@@ -125,7 +125,7 @@ typedef struct axyb_stream_clock {
     double max_shift_us;    /* the largest |fitted - given| stamp change (0 when not fitted by
                                axyb_stream_clock_fit) */
     size_t kept;            /* samples whose stamps were kept: too far off the grid to place
-                               surely (beyond 4 rms or 0.4 period), or out of order */
+                               surely (beyond 4 rms or 0.45 period), or out of order */
     size_t n;               /* samples in the stream */
 } axyb_stream_clock;
 
@@ -157,12 +157,15 @@ axyb_status axyb_stream_check_joints(const axyb_stream_joints *joints, size_t nj
  * the top. fitted[0..n-1] receives the stamps to use (the given ones when info->state is not
  * AXYB_CLOCK_FITTED; fitted may be utime itself). The stream counts as periodic when the robust
  * rms of the stamps about the fit is at most 0.22 of the period (beyond, a stamp falls into its
- * neighbour's period too often to count periods surely), at most 5% of the samples lie further
- * than 0.4 periods off the grid or out of order, and the fitted stamps increase strictly;
- * otherwise state AXYB_CLOCK_IRREGULAR and the stamps stay. Samples off the grid by more than
- * 4 rms (a stamp delayed by the host more than its jitter explains) are kept as given: the fit
- * cannot tell a late stamp from a late sample. AXYB_EINVAL for NULL arguments, AXYB_EINPUT (with
- * err->index) for stamps that do not increase. */
+ * neighbour's period too often to count periods surely), at most 5% of the samples are kept
+ * (see below) and the fitted stamps increase strictly; otherwise state AXYB_CLOCK_IRREGULAR
+ * and the stamps stay. Kept as given: samples off the grid by more than 4 rms (a stamp delayed
+ * by the host more than its jitter explains: the fit cannot tell a late stamp from a late
+ * sample) or by more than 0.45 periods (the count itself in doubt), and the one of two samples
+ * that round to the same period further from it. Slightly irregular streams with true stamps
+ * (a sampler woken late by its host, stamped when it woke) can pass as periodic here: only
+ * axyb_stream_solve, which judges the fit by the pairs, catches them. AXYB_EINVAL for NULL
+ * arguments, AXYB_EINPUT (with err->index) for stamps that do not increase. */
 axyb_status axyb_stream_clock_fit(const int64_t *utime, size_t n, int64_t *fitted,
                                   axyb_stream_clock *info, axyb_error *err);
 
