@@ -168,7 +168,6 @@ double median_step(const std::vector<double> &times)
 // as t_i = t0 + k_i T + e_i with e_i the host's jitter, and replaced by the fitted line.
 struct ClockFit {
     std::vector<double> fitted; // us, relative to the first stamp
-    std::vector<char> placed;   // 1: the sample's stamp is the fit's
     axyb_stream_clock info;
 };
 
@@ -205,7 +204,6 @@ ClockFit clock_fit(const std::vector<double> &t)
     const size_t n = t.size();
     f.info.n = n;
     f.fitted = t;
-    f.placed.assign(n, 0);
     f.info.state = AXYB_CLOCK_SHORT;
     f.info.period_us = median_step(t);
     if (n < 32)
@@ -367,7 +365,6 @@ ClockFit clock_fit(const std::vector<double> &t)
             continue;
         const size_t i = idx[j];
         f.fitted[i] = t00 + ga + gT * kk[j] + fit[j];
-        f.placed[i] = 1;
         shift = std::max(shift, std::fabs(f.fitted[i] - t[i]));
     }
     f.info.max_shift_us = shift;
