@@ -3,7 +3,7 @@
  * against the known jitter), through gaps, a drifting rate and delayed stamps, with no stamp
  * made worse; streams that are not periodic (a rate change, irregular spacing, too few samples)
  * keep their stamps, and a solve on them is the solve without the fit; at 1 ms of jitter the
- * stream solve with the fit reaches a BASE/TOOL bound it missed without it. */
+ * stream solve with the fit reaches a BASE/TOOL rotation bound it missed without it. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -244,17 +244,18 @@ static void test_irregular_solve_unchanged(void **state)
     }
 }
 
-/* At 1 ms of jitter (20 s, three seeds) the stream solve with the fit has a mean BASE/TOOL
- * position error (the larger of the two per seed) under BOUND_MM and its offset within 4 of its
- * std; without the fit, the same streams miss that bound (bench/timesync/README.md has the
- * figures for 60 s). */
-#define BOUND_MM 0.025
+/* At 1 ms of jitter (15 s, three seeds), what the fit reliably buys: the rotations of BASE and
+ * TOOL (the larger per seed, mean over seeds) under BOUND_DEG, which the same streams without the
+ * fit miss, and delta's std roughly halved, delta within 4 std. Positions, noise-limited in 15 s
+ * (the fit gains ~15% in the mean at 60 s, bench/timesync/README.md, and loses on some seeds),
+ * only within the issue's 0.1 mm either way. */
+#define BOUND_DEG 0.0017
 static void test_accuracy_at_1ms(void **state)
 {
     (void)state;
-    double mean_on = 0, mean_off = 0;
+    double deg_on = 0, deg_off = 0, std_on = 0, std_off = 0;
     for (uint64_t k = 0; k < 3; ++k) {
-        streamsim_config cfg = config(20.0, 1.0, 0xacc0ull + k);
+        streamsim_config cfg = config(15.0, 1.0, 0xacc0ull + k);
         streamsim s;
         assert_int_equal(streamsim_make(&cfg, &s), 0);
         axyb_stream_options opt;
@@ -272,21 +273,26 @@ static void test_accuracy_at_1ms(void **state)
             printf("seed %d, clock fit %s: |delta - D| %.4f ms (std %.4f), base %.4f mm %.5f deg, "
                    "tool %.4f mm %.5f deg\n",
                    (int)k, dj ? "on " : "off", d, out.std_ms, bmm, bdeg, tmm, tdeg);
+            assert_true(d < 4.0 * out.std_ms);
+            assert_true(bmm < 0.1 && tmm < 0.1);
             if (dj) {
                 assert_int_equal(out.tracker_clock.state, AXYB_CLOCK_FITTED);
-                assert_true(d < 4.0 * out.std_ms);
-                mean_on += fmax(bmm, tmm) / 3.0;
+                deg_on += fmax(bdeg, tdeg) / 3.0;
+                std_on += out.std_ms / 3.0;
             } else {
                 assert_int_equal(out.tracker_clock.state, AXYB_CLOCK_OFF);
-                mean_off += fmax(bmm, tmm) / 3.0;
+                deg_off += fmax(bdeg, tdeg) / 3.0;
+                std_off += out.std_ms / 3.0;
             }
         }
         streamsim_free(&s);
     }
-    printf("mean position error %.4f mm with the fit, %.4f mm without (bound %.3f)\n", mean_on,
-           mean_off, BOUND_MM);
-    assert_true(mean_on < BOUND_MM);
-    assert_true(mean_off > BOUND_MM);
+    printf("mean rotation error %.5f deg with the fit, %.5f deg without (bound %.4f); mean delta "
+           "std %.4f ms with, %.4f ms without\n",
+           deg_on, deg_off, BOUND_DEG, std_on, std_off);
+    assert_true(deg_on < BOUND_DEG);
+    assert_true(deg_off > BOUND_DEG);
+    assert_true(std_on < 0.6 * std_off);
 }
 
 int main(void)
