@@ -294,6 +294,11 @@ static void sampled_pool(void **state)
     read_out(r.out, &p);
     assert_int_equal(p.n, 24);
     run_free(&r);
+    /* A kinematic plan axyb-solve --kinematics would refuse (fewer residuals than its
+     * parameters) is a named degenerate case, not a plan. */
+    r = run("--model", "ur5e", "--count", "6", "--kinematics", "--samples", "300", NULL);
+    expect(&r, 3, "fewer than axyb_kinematics_solve needs");
+    run_free(&r);
 }
 
 static void errors_named(void **state)

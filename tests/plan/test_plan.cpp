@@ -1,8 +1,9 @@
 // Pose planning (plan.h) through the public C API, against independent computations written
 // here: the pair information from a central finite-difference Jacobian of the residual, the
 // predicted std from axyb_predict_tool_std, the next station by brute force (a full inverse per
-// candidate), and a Monte-Carlo check that planned poses beat random ones on the PUMA 560.
-// C++ only for Eigen's linear algebra in the references.
+// candidate), the exchange against a brute-force evaluation of every swap, and a Monte-Carlo check
+// that planned poses beat random ones on the PUMA 560. C++ only for Eigen's linear algebra in the
+// references.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -402,6 +403,90 @@ void test_degenerate(void **state)
             assert_true(s[6 * i + j] >= ur.link[j].q_min && s[6 * i + j] <= ur.link[j].q_max);
 }
 
+// ---- the exchange: against a brute-force evaluation of every swap -------------------------
+
+// The criterion of a set by brute force: N = sum of the pair information
+// (axyb_plan_pair_information, checked against finite differences above), one full inverse, then
+// log det N (D, larger is better) or the mean predicted variance trace(G C G^T) over the workspace
+// via axyb_plan_tool_std (I, smaller is better). Returned as "smaller is better" (-log det for D).
+double brute_criterion(const Cell &c, const std::vector<double> &cand,
+                       const std::vector<std::size_t> &set, const std::vector<double> &ws,
+                       axyb_plan_criterion crit, const Noise &noise)
+{
+    Mat12 N = Mat12::Zero();
+    axyb_error e;
+    for (std::size_t i : set) {
+        Mat12 I;
+        assert_int_equal(axyb_plan_pair_information(&c.model, &c.base, &c.tool, &cand[6 * i],
+                                                    noise.sr, noise.sp, I.data(), &e),
+                         AXYB_OK);
+        N += I;
+    }
+    if (crit == AXYB_PLAN_D_OPTIMAL)
+        return -std::log(N.determinant());
+    const Mat12 C = N.inverse();
+    double smax = 0, srms = 0;
+    assert_int_equal(axyb_plan_tool_std(&c.model, &c.base, &c.tool, C.data(), ws.data(),
+                                        ws.size() / 6, &smax, &srms, &e),
+                     AXYB_OK);
+    return srms * srms;
+}
+
+void test_exchange(void **state)
+{
+    (void)state;
+    const Cell c = puma();
+    std::mt19937_64 g(77);
+    const std::size_t pool = 120, n = 8;
+    const std::vector<double> cand = visible_configs(c, g, pool, 50 * kDeg);
+    const Noise noise{0.01 * kDeg / std::sqrt(3.0), 0.1 / std::sqrt(3.0)};
+    for (int crit = 0; crit < 2; ++crit) {
+        double prev = HUGE_VAL;
+        std::vector<std::size_t> chosen(n);
+        const int passes[3] = {0, 1, 100};
+        for (int pi = 0; pi < 3; ++pi) {
+            axyb_plan_options o;
+            axyb_plan_options_default(&o);
+            o.criterion = (axyb_plan_criterion)crit;
+            o.sigma_rot = noise.sr;
+            o.sigma_pos = noise.sp;
+            o.exchange_passes = passes[pi];
+            double smax = 0, srms = 0;
+            axyb_error e;
+            assert_int_equal(axyb_plan_select(&c.model, &c.base, &c.tool, cand.data(), pool, n,
+                                              nullptr, 0, &o, chosen.data(), &smax, &srms, &e),
+                             AXYB_OK);
+            const double v = brute_criterion(c, cand, chosen, cand, o.criterion, noise);
+            // The reported std is the chosen set's own: the brute-force I-criterion's root.
+            if (crit == AXYB_PLAN_I_OPTIMAL)
+                assert_true(std::fabs(std::sqrt(v) - srms) <= 1e-6 * srms);
+            std::printf("exchange (%s), %d passes: criterion %.9g, predicted std rms %.5f\n",
+                        crit ? "I" : "D", passes[pi], v, srms);
+            // More exchange never makes the criterion worse.
+            assert_true(v <= prev + 1e-9 * std::fabs(prev));
+            prev = v;
+        }
+        // Converged: no single swap of a chosen configuration for any other candidate improves
+        // the criterion (what the exchange promises), evaluated by brute force.
+        std::vector<char> in(pool, 0);
+        for (std::size_t k : chosen)
+            in[k] = 1;
+        double best_swap = HUGE_VAL;
+        for (std::size_t k = 0; k < n; ++k)
+            for (std::size_t i = 0; i < pool; ++i) {
+                if (in[i])
+                    continue;
+                std::vector<std::size_t> s2 = chosen;
+                s2[k] = i;
+                best_swap = std::min(best_swap, brute_criterion(c, cand, s2, cand,
+                                                                (axyb_plan_criterion)crit, noise));
+            }
+        std::printf("exchange (%s): converged %.9g, best single swap %.9g\n", crit ? "I" : "D",
+                    prev, best_swap);
+        assert_true(best_swap >= prev - 1e-7 * std::fabs(prev));
+    }
+}
+
 // ---- planned against random: Monte Carlo on the PUMA ----------------------------------------
 
 double validation_error(const Cell &c, const axyb_result &r, const std::vector<double> &val)
@@ -481,6 +566,7 @@ int main(void)
         cmocka_unit_test(test_tool_std),
         cmocka_unit_test(test_next),
         cmocka_unit_test(test_degenerate),
+        cmocka_unit_test(test_exchange),
         cmocka_unit_test(test_planned_beats_random),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
