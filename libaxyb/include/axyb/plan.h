@@ -113,11 +113,10 @@ axyb_status axyb_plan_next(const axyb_robot_model *model, const axyb_transform *
  * Euclidean joint distance of the open path). std_max, std_rms (may be NULL): the predicted
  * tool-point error over the workspace (wcount rows) after the n pairs with opt's noise.
  * workspace NULL or wcount 0: the candidates themselves are the workspace sample (also in
- * axyb_plan_next).
- * opt may be NULL (defaults). AXYB_EDEGENERATE, the message naming the condition: n < 3, fewer
- * than 3 candidates with distinct flange rotations, all relative flange rotations about one
- * axis (Thm 3.2 of the paper: BASE and TOOL are then not determined), with kinematics fewer
- * residuals (6 n) than axyb_kinematics_solve needs (as many as all its parameters,
+ * axyb_plan_next). opt may be NULL (defaults). AXYB_EDEGENERATE, the message naming the condition:
+ * n < 3, fewer than 3 candidates with distinct flange rotations, all relative flange rotations
+ * about one axis (Thm 3.2 of the paper: BASE and TOOL are then not determined), with kinematics
+ * fewer residuals (6 n) than axyb_kinematics_solve needs (as many as all its parameters,
  * axyb_kin_parameter_count, identifiable or not; the PUMA: 37, so 7 pairs), or a selection whose
  * information is singular; AXYB_EINVAL for n > count or bad options; AXYB_EINPUT naming a
  * non-finite candidate. */
