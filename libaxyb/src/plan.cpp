@@ -490,23 +490,27 @@ axyb_status select_impl(const axyb_robot_model *model, const axyb_transform *bas
     const Pose base = pose_from(*base_c), tool = pose_from(*tool_c);
     std::vector<std::size_t> sel;
     if (o.kinematics) {
+        // axyb_kinematics_solve refuses fewer residuals than all its parameters, identifiable or
+        // not, and than the identified ones plus one (kinematics.cpp): a plan it would refuse is
+        // no plan. The first is known before the pool's Jacobian is.
+        axyb_kin_options ko;
+        axyb_kin_options_default(&ko);
+        const std::size_t all = axyb_kin_parameter_count(model, &ko);
+        auto too_few = [&](std::size_t need, const char *ident) {
+            return set_error(err, AXYB_EDEGENERATE, -1,
+                             "plan: n = %zu pairs give %zu residuals for %zu parameters (TOOL, "
+                             "BASE and the robot model's%s), fewer than axyb_kinematics_solve "
+                             "needs: at least %zu pairs are needed",
+                             n, 6 * n, all, ident, (need + 5) / 6);
+        };
+        if (6 * n < all)
+            return too_few(all, "");
         DesignX d;
         if ((st = design_kin(*model, base, tool, cand, count, ws, wcount, o.sigma_rot, o.sigma_pos,
                              &d, err)) != AXYB_OK)
             return st;
-        // axyb_kinematics_solve refuses fewer residuals than all its parameters, identifiable or
-        // not (kinematics.cpp): a plan it would refuse is no plan.
-        axyb_kin_options ko;
-        axyb_kin_options_default(&ko);
-        const std::size_t all = axyb_kin_parameter_count(model, &ko);
-        const std::size_t need = std::max(all, (std::size_t)d.p + 1);
-        if (6 * n < need)
-            return set_error(
-                err, AXYB_EDEGENERATE, -1,
-                "plan: n = %zu pairs give %zu residuals for %zu parameters (TOOL, "
-                "BASE and the robot model's, %d of them identifiable from the pool), "
-                "fewer than axyb_kinematics_solve needs: at least %zu pairs are needed",
-                n, 6 * n, all, d.p, (need + 5) / 6);
+        if (6 * n <= (std::size_t)d.p)
+            return too_few((std::size_t)d.p + 1, ", all identifiable from the pool");
         st = select_core<Eigen::Dynamic>(d, count, n, o, &sel, std_max, std_rms, err);
     } else {
         Design12 d;
