@@ -353,6 +353,8 @@ static void handle_key(parser *p, const char *s, const char *k, const char *v)
             parse_double(p, k, v, 10.0, 10000.0, &c->cont_max_rate_hz);
         else if (strcmp(k, "max_offset_ms") == 0)
             parse_double(p, k, v, 1.0, 1000.0, &c->cont_max_offset_ms);
+        else if (strcmp(k, "pair_spacing_ms") == 0 && strcmp(v, "auto") == 0)
+            c->cont_pair_spacing_ms = AXYB_STREAM_SPACING_AUTO;
         else if (strcmp(k, "pair_spacing_ms") == 0)
             parse_double(p, k, v, 0.0, 10000.0, &c->cont_pair_spacing_ms);
         else if (strcmp(k, "dejitter") == 0)
@@ -564,7 +566,7 @@ void config_default(config *cfg)
     cfg->cont_solve_interval_s = 10.0;
     cfg->cont_max_rate_hz = 1000.0;
     cfg->cont_max_offset_ms = 100.0;
-    cfg->cont_pair_spacing_ms = 20.0;
+    cfg->cont_pair_spacing_ms = AXYB_STREAM_SPACING_AUTO;
     cfg->cont_dejitter = 1;
     strcpy(cfg->method, "auto");
     cfg->min_pairs = 3;

@@ -345,14 +345,16 @@ void daemon_continuous(axybd *d, int64_t now)
     if (r->masked > 0)
         snprintf(left, sizeof left, "; %zu left out: interleaved sources", r->masked);
     daemon_log("continuous: tracker late %.3f ms (std %.3f, coarse %.2f), %zu pairs (%zu "
-               "outliers) from %zu tracker / %zu joint samples (%.1f s%s), rms %.3g / %.4f deg; "
+               "outliers, spacing %g ms) from %zu tracker / %zu joint samples (%.1f s%s), rms %.3g "
+               "/ %.4f deg; "
                "solve %.0f ms (cpu %.0f ms) on the worker, window copy %.2f ms on the loop; "
                "stamps: tracker %s (jitter rms %.0f us), joints %s (%.0f us)",
                r->r.tracker_late_ms, r->r.std_ms, r->r.coarse_ms, r->r.pairs, r->outliers,
-               r->tracker_samples, r->joint_samples, r->window_s, left, r->r.result.rms_position,
-               r->r.result.rms_rotation * 180 / M_PI, r->solve_ms, r->cpu_ms, r->copy_ms,
-               clock_word(r->r.tracker_clock.state), r->r.tracker_clock.residual_rms_us,
-               clock_word(r->r.joints_clock.state), r->r.joints_clock.residual_rms_us);
+               r->r.spacing_ms, r->tracker_samples, r->joint_samples, r->window_s, left,
+               r->r.result.rms_position, r->r.result.rms_rotation * 180 / M_PI, r->solve_ms,
+               r->cpu_ms, r->copy_ms, clock_word(r->r.tracker_clock.state),
+               r->r.tracker_clock.residual_rms_us, clock_word(r->r.joints_clock.state),
+               r->r.joints_clock.residual_rms_us);
     publish_calibration(d);
     daemon_save_calibration(d);
 }

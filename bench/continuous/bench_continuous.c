@@ -11,7 +11,7 @@
  * and per thread from schedstat) and peak RSS.
  *
  * Run: build/bench/continuous/bench_continuous [--seconds 60] [--offset-ms 23] [--jitter-ms 1]
- *      [--tracker-hz 200] [--joints-hz 250] [--interval-s 10] [--pair-spacing-ms 20]
+ *      [--tracker-hz 200] [--joints-hz 250] [--interval-s 10] [--pair-spacing-ms auto|MS]
  *      [--dejitter 1|0] [--port 7861] [--only continuous|stations]
  * Prints figures; never passes or fails on them. */
 #include <fcntl.h>
@@ -225,6 +225,9 @@ static void run(const params *P, int continuous, const char *dir)
     char state[700];
     snprintf(state, sizeof state, "%s/state-%s", dir, continuous ? "continuous" : "stations");
     mkdir(state, 0755);
+    char spacing[32] = "auto"; /* axybd's default; a negative --pair-spacing-ms too */
+    if (P->spacing_ms >= 0)
+        snprintf(spacing, sizeof spacing, "%g", P->spacing_ms);
     FILE *f = fopen(cfg, "w");
     if (!f) {
         perror(cfg);
@@ -233,9 +236,9 @@ static void run(const params *P, int continuous, const char *dir)
     fprintf(f,
             "[lcm]\nurl = %s\n\n[robot]\nmodel = puma560\n\n[state]\ndirectory = %s\n\n"
             "[station]\nmode = %s\n\n[continuous]\nwindow_s = %g\nsolve_interval_s = %g\n"
-            "pair_spacing_ms = %g\ndejitter = %s\n",
+            "pair_spacing_ms = %s\ndejitter = %s\n",
             url, state, continuous ? "continuous" : "stations", P->seconds < 5 ? 5 : P->seconds,
-            P->interval_s, P->spacing_ms, P->dejitter ? "true" : "false");
+            P->interval_s, spacing, P->dejitter ? "true" : "false");
     fclose(f);
 
     lcm_t *lcm = lcm_create(url);
@@ -353,7 +356,7 @@ static void run(const params *P, int continuous, const char *dir)
 
 int main(int argc, char **argv)
 {
-    params P = {60, 23, 1, 200, 250, 10, 20, 1, 7861};
+    params P = {60, 23, 1, 200, 250, 10, -1, 1, 7861};
     const char *only = NULL;
     for (int i = 1; i + 1 < argc; i += 2) {
         const char *o = argv[i], *v = argv[i + 1];
@@ -370,7 +373,7 @@ int main(int argc, char **argv)
         else if (strcmp(o, "--interval-s") == 0)
             P.interval_s = atof(v);
         else if (strcmp(o, "--pair-spacing-ms") == 0)
-            P.spacing_ms = atof(v);
+            P.spacing_ms = strcmp(v, "auto") == 0 ? -1.0 : atof(v);
         else if (strcmp(o, "--dejitter") == 0)
             P.dejitter = atoi(v);
         else if (strcmp(o, "--port") == 0)

@@ -10,7 +10,7 @@
  * tracker's stamps is printed against their true instants.
  *
  *   bench_timesync [--runs N] [--offset-ms D] [--jitter-ms J] [--seconds S]
- *                  [--tracker-hz F] [--joints-hz F] [--spacing-ms P] [--dejitter 0|1]
+ *                  [--tracker-hz F] [--joints-hz F] [--spacing-ms P|auto] [--dejitter 0|1]
  */
 #include <math.h>
 #include <stdio.h>
@@ -108,7 +108,7 @@ int main(int argc, char **argv)
     cfg.sigma_rot = 0.005 * M_PI / 180; /* rad */
     cfg.dropouts = 6;
     int runs = 10;
-    double spacing = -1;
+    double spacing = NAN; /* the library's default unless given; "auto": chosen from the data */
     int dejitter = 1;
     for (int i = 1; i + 1 < argc; i += 2) {
         const double v = atof(argv[i + 1]);
@@ -125,7 +125,7 @@ int main(int argc, char **argv)
         else if (strcmp(argv[i], "--joints-hz") == 0)
             cfg.joints_hz = v;
         else if (strcmp(argv[i], "--spacing-ms") == 0)
-            spacing = v;
+            spacing = strcmp(argv[i + 1], "auto") == 0 ? AXYB_STREAM_SPACING_AUTO : v;
         else if (strcmp(argv[i], "--dejitter") == 0)
             dejitter = (int)v;
         else {
@@ -135,11 +135,12 @@ int main(int argc, char **argv)
     }
     axyb_stream_options so;
     axyb_stream_options_default(&so);
-    if (spacing >= 0)
+    if (!isnan(spacing))
         so.pair_spacing_ms = spacing;
     so.dejitter = dejitter;
     printf("bench_timesync: D = %.1f ms, J = %.1f ms, tracker %.0f Hz, joints %.0f Hz, %.0f s, "
-           "noise %.3f mm / %.4f deg, %d dropouts of 150 ms, pair spacing %.0f ms, clock fit %s, "
+           "noise %.3f mm / %.4f deg, %d dropouts of 150 ms, pair spacing %g ms (-1: auto), clock "
+           "fit %s, "
            "%d runs\n",
            cfg.late_ms, cfg.jitter_ms, cfg.tracker_hz, cfg.joints_hz, cfg.seconds, cfg.sigma_pos,
            cfg.sigma_rot * 180 / M_PI, cfg.dropouts, so.pair_spacing_ms, dejitter ? "on" : "off",

@@ -461,14 +461,13 @@ axyb_status check_common(const axyb_robot_model *model, const axyb_stream_pose *
     axyb_status s = axyb_model_validate(model, err);
     if (s != AXYB_OK)
         return s;
-    if (!(opt->max_offset_ms > 0) || !(opt->grid_ms > 0) || !(opt->pair_spacing_ms >= 0) ||
-        !(opt->max_gap_ms > 0) || !(opt->guard_ms >= 0) || !(opt->max_accel >= 0) ||
-        !(opt->min_speed >= 0) ||
+    if (!(opt->max_offset_ms > 0) || !(opt->grid_ms > 0) || !(opt->max_gap_ms > 0) ||
+        !(opt->guard_ms >= 0) || !(opt->max_accel >= 0) || !(opt->min_speed >= 0) ||
         !std::isfinite(opt->max_offset_ms + opt->grid_ms + opt->pair_spacing_ms + opt->max_gap_ms +
                        opt->guard_ms + opt->max_accel + opt->min_speed))
         return set_error(err, AXYB_EINVAL, -1,
                          "axyb_stream options: max_offset_ms, grid_ms and max_gap_ms must be > 0, "
-                         "the other limits >= 0, all finite");
+                         "the other limits >= 0 (pair_spacing_ms < 0: auto), all finite");
     s = axyb_stream_check_tracker(tracker, nt, opt->solve.tol > 0 ? opt->solve.tol : AXYB_ROT_TOL,
                                   err);
     if (s != AXYB_OK)
@@ -880,6 +879,53 @@ axyb_status refine_offset(const axyb_robot_model *model, const axyb_stream_pose 
     return clear_error(err);
 }
 
+// AXYB_STREAM_SPACING_AUTO: the least stride k (in tracker samples) whose whitened residuals,
+// at the refined state, correlate below 0.1 with those k samples later (over the sample pairs
+// exactly k apart, all selected with stride 1); at most 100 ms of samples. rho1: the lag-1 value.
+size_t auto_stride(const axyb_robot_model *model, const axyb_stream_pose *tr, size_t nt,
+                   const axyb_stream_joints *js, size_t nj, const axyb_stream_options *opt,
+                   const Fine &f, double step_us, double *rho1, axyb_error *err)
+{
+    axyb_stream_options o = *opt;
+    o.pair_spacing_ms = 0.0;
+    std::vector<Selected> sel;
+    *rho1 = 0.0;
+    if (select(model, tr, nt, js, nj, f.delta_ms, &o, 0.0, &sel, nullptr, err) != AXYB_OK)
+        return 0;
+    std::vector<Vec6> r(sel.size());
+    for (size_t i = 0; i < sel.size(); ++i) {
+        const axyb_stream_pose &p = tr[sel[i].src];
+        const double wr = 1.0 / (p.sigma_rot > 0 ? p.sigma_rot : f.sigma_rot);
+        const double wp = 1.0 / (p.sigma_pos > 0 ? p.sigma_pos : f.sigma_pos);
+        r[i] = residual(pose_from(p.A), sel[i].B, f.T, f.Y, wr, wp);
+    }
+    const size_t kmax = std::max<size_t>(1, (size_t)std::llround(100.0 * kUsPerMs / step_us));
+    for (size_t k = 1; k <= kmax; ++k) {
+        double num = 0.0, d0 = 0.0, d1 = 0.0;
+        size_t n = 0;
+        // sel is in sample order: the partner k samples later is at most k entries on.
+        for (size_t i = 0, j = 0; i < sel.size(); ++i) {
+            j = std::max(j, i + 1);
+            while (j < sel.size() && sel[j].src < sel[i].src + k)
+                ++j;
+            if (j == sel.size())
+                break;
+            if (sel[j].src != sel[i].src + k)
+                continue;
+            num += r[i].dot(r[j]);
+            d0 += r[i].squaredNorm();
+            d1 += r[j].squaredNorm();
+            ++n;
+        }
+        const double rho = n > 10 && d0 > 0 && d1 > 0 ? num / std::sqrt(d0 * d1) : 0.0;
+        if (k == 1)
+            *rho1 = rho;
+        if (rho < 0.1)
+            return k;
+    }
+    return kmax;
+}
+
 // axyb_solve of the pairs at delta.
 axyb_status solve_at(const axyb_robot_model *model, const axyb_stream_pose *tr, size_t nt,
                      const axyb_stream_joints *js, size_t nj, double delta_ms,
@@ -1121,6 +1167,14 @@ axyb_status axyb_stream_solve(const axyb_robot_model *model, const axyb_stream_p
         axyb_status s = check_common(model, tracker, nt, joints, nj, opt, err);
         if (s != AXYB_OK)
             return s;
+        // AUTO spacing: the offset is refined at the default 20 ms, the final solve's spacing
+        // comes from the residuals there (auto_stride).
+        const bool auto_spacing = opt->pair_spacing_ms < 0;
+        axyb_stream_options o_fixed = *opt;
+        if (auto_spacing)
+            o_fixed.pair_spacing_ms = 20.0;
+        opt = &o_fixed;
+        out->spacing_ms = opt->pair_spacing_ms;
         out->tracker_clock.n = nt;
         out->joints_clock.n = nj;
         // Step 0: the streams with their fitted clocks' stamps, where they are periodic (sample
@@ -1200,6 +1254,19 @@ axyb_status axyb_stream_solve(const axyb_robot_model *model, const axyb_stream_p
             if (js != joints)
                 v += std::pow(out->joints_clock.residual_rms_us / kUsPerMs, 2) / (double)nj;
             out->std_ms = std::sqrt(v);
+            if (auto_spacing) {
+                std::vector<double> tt(nt);
+                for (size_t i = 0; i < nt; ++i)
+                    tt[i] = (double)tr[i].utime;
+                const double step = median_step(tt);
+                const size_t k =
+                    auto_stride(model, tr, nt, js, nj, opt, f, step, &out->autocorr_lag1, err);
+                if (k == 0)
+                    return err != nullptr ? err->status : AXYB_EINPUT;
+                // A stride of k samples: select() rounds pair_spacing_ms / step back to k.
+                o_fixed.pair_spacing_ms = k == 1 ? 0.0 : (double)k * step / kUsPerMs;
+                out->spacing_ms = o_fixed.pair_spacing_ms;
+            }
             if (cancelled(opt, err, "before the last solve"))
                 return AXYB_ECANCELLED;
             s = solve_at(model, tr, nt, js, nj, f.delta_ms, opt, out, &res, err);

@@ -122,6 +122,7 @@ static void test_defaults_and_shipped_file(void **state)
     assert_near(shipped.drift_alpha, def.drift_alpha, 0);
     assert_int_equal(shipped.drift_consecutive, def.drift_consecutive);
     assert_int_equal(shipped.cont_dejitter, def.cont_dejitter);
+    assert_true(shipped.cont_pair_spacing_ms == def.cont_pair_spacing_ms);
 }
 
 /* [continuous] dejitter (issue 13, the clock fit of timesync.h): default on, a boolean. */
@@ -137,6 +138,22 @@ static void test_continuous_dejitter(void **state)
     assert_int_equal(cfg.cont_dejitter, 1);
     assert_int_equal(parse("[continuous]\n\ndejitter = maybe\n"), -1);
     expect_error(3, "not a boolean");
+}
+
+/* [continuous] pair_spacing_ms: default auto (the residuals' autocorrelation chooses), or a
+ * number of ms in [0, 10000]. */
+static void test_continuous_spacing(void **state)
+{
+    (void)state;
+    config def;
+    config_default(&def);
+    assert_true(def.cont_pair_spacing_ms == AXYB_STREAM_SPACING_AUTO);
+    assert_int_equal(parse("[continuous]\npair_spacing_ms = 12.5\n"), 0);
+    assert_true(cfg.cont_pair_spacing_ms == 12.5);
+    assert_int_equal(parse("[continuous]\npair_spacing_ms = auto\n"), 0);
+    assert_true(cfg.cont_pair_spacing_ms == AXYB_STREAM_SPACING_AUTO);
+    assert_int_equal(parse("[continuous]\npair_spacing_ms = -3\n"), -1);
+    expect_error(2, "pair_spacing_ms");
 }
 
 /* [drift] (issue 12): the keys, their defaults and their errors with lines. */
@@ -482,6 +499,7 @@ int main(void)
         cmocka_unit_test(test_defaults_and_shipped_file),
         cmocka_unit_test(test_drift_keys),
         cmocka_unit_test(test_continuous_dejitter),
+        cmocka_unit_test(test_continuous_spacing),
         cmocka_unit_test(test_batch_ms_range),
         cmocka_unit_test(test_flood_keys_and_url),
         cmocka_unit_test(test_all_keys),

@@ -45,6 +45,9 @@ typedef struct streamsim_config {
     double irregular; /* > 0: the tracker samples at irregular true instants, i/tracker_hz plus
                          U[-irregular/2, irregular/2] periods (a software-timed sampler; its
                          stamps then follow no clock); 0: on its period */
+    int smooth;       /* > 1: the tracker's noise is a moving average over this many samples
+                         (a tracker's own filter: noise correlated over a few frames), of the
+                         same per-sample std; 0 or 1: white */
     uint64_t seed;
 } streamsim_config;
 
@@ -80,6 +83,19 @@ static inline void streamsim_perturb(streamsim_rng *r, double sp, double sr, axy
     axyb_transform_compose(&N, T, T);
     for (int i = 0; i < 3; ++i)
         T->t[i] += sp * streamsim_normal(r);
+}
+
+/* T perturbed by the noise w (rotation vector w[0..2] rad, then position w[3..5]). */
+static inline void streamsim_apply(const double *w, axyb_transform *T)
+{
+    double E[9];
+    axyb_transform N;
+    axyb_rotation_exp(w, E);
+    memcpy(N.R, E, sizeof E);
+    N.t[0] = N.t[1] = N.t[2] = 0.0;
+    axyb_transform_compose(&N, T, T);
+    for (int i = 0; i < 3; ++i)
+        T->t[i] += w[3 + i];
 }
 
 /* Fills s (model ur5e, lengths mm); 0 on success. Free with streamsim_free. */
@@ -126,6 +142,9 @@ static inline int streamsim_make(const streamsim_config *cfg, streamsim *s)
     int nd = cfg->dropouts < 64 ? cfg->dropouts : 64;
     for (int d = 0; d < nd; ++d)
         drop_at[d] = cfg->seconds * (d + 0.5) / nd;
+    double ring[64][6];
+    if (cfg->smooth > 64)
+        return -1;
     for (size_t i = 0; i < s->nt; ++i) {
         double t = (double)i / cfg->tracker_hz; /* true instant */
         if (cfg->irregular > 0)
@@ -142,7 +161,19 @@ static inline int streamsim_make(const streamsim_config *cfg, streamsim *s)
         axyb_fk(&s->model, q, (size_t)s->model.joints, &B, NULL);
         axyb_transform_compose(&s->base, &B, &A);
         axyb_transform_compose(&A, &s->tool, &A);
-        streamsim_perturb(&r, cfg->sigma_pos, cfg->sigma_rot, &A);
+        if (cfg->smooth > 1) {
+            /* ring[i % smooth] is the newest of the last `smooth` white draws */
+            double *wn = ring[i % (size_t)cfg->smooth], w[6] = {0, 0, 0, 0, 0, 0};
+            for (int k = 0; k < 6; ++k)
+                wn[k] = (k < 3 ? cfg->sigma_rot : cfg->sigma_pos) * streamsim_normal(&r);
+            const size_t have = i + 1 < (size_t)cfg->smooth ? i + 1 : (size_t)cfg->smooth;
+            for (size_t m = 0; m < have; ++m)
+                for (int k = 0; k < 6; ++k)
+                    w[k] += ring[m][k] / sqrt((double)have);
+            streamsim_apply(w, &A);
+        } else {
+            streamsim_perturb(&r, cfg->sigma_pos, cfg->sigma_rot, &A);
+        }
         s->tracker[i].A = A;
         s->tracker[i].visible = 1;
         for (int d = 0; d < nd; ++d)

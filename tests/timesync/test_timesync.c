@@ -112,6 +112,54 @@ static void test_ignoring_offset_is_worse(void **state)
     streamsim_free(&s);
 }
 
+/* AXYB_STREAM_SPACING_AUTO: white tracker noise gives every sample a pair (and then BASE/TOOL
+ * at least as good as the default 20 ms spacing's, which keeps one sample in four); noise
+ * filtered over 6 frames (a moving average: correlated up to 5 samples apart) gives a stride of
+ * about that, whose residuals are nearly uncorrelated. */
+static void test_auto_spacing(void **state)
+{
+    (void)state;
+    for (int smooth = 1; smooth <= 6; smooth += 5) {
+        streamsim_config cfg = base_config(23.0);
+        cfg.seconds = 8.0;
+        cfg.smooth = smooth;
+        streamsim s;
+        assert_int_equal(streamsim_make(&cfg, &s), 0);
+        axyb_stream_options opt;
+        axyb_stream_options_default(&opt);
+        axyb_stream_result fixed, au;
+        axyb_error err;
+        assert_int_equal(axyb_stream_solve(&s.model, s.tracker, s.nt, s.joints, s.nj, &opt, &fixed,
+                                           NULL, 0, &err),
+                         AXYB_OK);
+        assert_true(fixed.spacing_ms == 20.0);
+        opt.pair_spacing_ms = AXYB_STREAM_SPACING_AUTO;
+        axyb_status st =
+            axyb_stream_solve(&s.model, s.tracker, s.nt, s.joints, s.nj, &opt, &au, NULL, 0, &err);
+        if (st != AXYB_OK)
+            fail_msg("auto spacing: %s", err.message);
+        double fb, fbd, ft, ftd, ab, abd, at, atd;
+        streamsim_errors(&s, &fixed.result, &fb, &fbd, &ft, &ftd);
+        streamsim_errors(&s, &au.result, &ab, &abd, &at, &atd);
+        printf("noise smoothed over %d: auto spacing %.1f ms (lag-1 autocorrelation %.3f), %zu "
+               "pairs: base %.4f mm tool %.4f mm; at 20 ms %zu pairs: base %.4f mm tool %.4f mm\n",
+               smooth, au.spacing_ms, au.autocorr_lag1, au.pairs, ab, at, fixed.pairs, fb, ft);
+        /* The offset is refined at 20 ms either way. */
+        assert_true(au.tracker_late_ms == fixed.tracker_late_ms);
+        if (smooth == 1) {
+            assert_true(au.spacing_ms == 0.0);
+            assert_true(fabs(au.autocorr_lag1) < 0.1);
+            assert_true(au.pairs > 3 * fixed.pairs);
+            assert_true(ab + at < fb + ft); /* four times the pairs: better (a fixed seed) */
+        } else {
+            /* MA(6): autocorrelation (6 - k) / 6 at lag k, below 0.1 from k = 6 (30 ms). */
+            assert_true(au.autocorr_lag1 > 0.6);
+            assert_true(au.spacing_ms >= 20.0 && au.spacing_ms <= 35.0);
+        }
+        streamsim_free(&s);
+    }
+}
+
 /* The cancel callback: polled at least at the cross-correlation and at every Gauss-Newton
  * iteration; a nonzero answer at its k-th call stops the solve with AXYB_ECANCELLED, naming the
  * step; one that never says stop changes nothing. */
@@ -382,6 +430,7 @@ int main(void)
         cmocka_unit_test(test_pair_selection),
         cmocka_unit_test(test_single_axis_degenerate),
         cmocka_unit_test(test_cancel),
+        cmocka_unit_test(test_auto_spacing),
         cmocka_unit_test(test_ignoring_offset_is_worse),
         cmocka_unit_test(test_offsets_recovered),
     };

@@ -75,7 +75,8 @@ typedef struct axyb_stream_options {
     double pair_spacing_ms; /* time between two pairs, for decorrelation: a stride of
                                round(pair_spacing_ms / median tracker step) samples, counted in
                                samples so that timestamp jitter cannot bias which are taken
-                               (default 20; 0 = every sample) */
+                               (default 20; 0 = every sample). Negative: chosen from the data
+                               (AXYB_STREAM_SPACING_AUTO, see axyb_stream_result.spacing) */
     double max_gap_ms;      /* a step longer than this in either stream is a gap (default 50) */
     double guard_ms;        /* no pair within this time of a gap or dropout (default 20) */
     double max_accel;       /* largest |q''| of any joint at a pair, rad/s^2 (length/s^2 for
@@ -141,7 +142,18 @@ typedef struct axyb_stream_result {
     axyb_stream_rejects rejects;
     axyb_stream_clock tracker_clock, joints_clock; /* step 0, per stream */
     axyb_result result;                            /* axyb_solve of the pairs at tracker_late_ms */
+    /* The pair spacing the final solve used (ms; pair_spacing_ms unless that is AUTO). AUTO: the
+     * offset is refined at 20 ms; then, at the refined offset, the whitened residuals of every
+     * sample give their autocorrelation at lags of 1, 2, ... samples, and the final solve takes
+     * every k-th sample for the least k whose autocorrelation is below 0.1 (at most 100 ms): white
+     * tracker noise gives every sample, noise filtered or correlated over a few frames a stride
+     * that keeps the pairs nearly independent, as axyb_solve's covariance assumes. */
+    double spacing_ms;
+    double autocorr_lag1; /* AUTO only: the residuals' autocorrelation one sample apart */
 } axyb_stream_result;
+
+/* pair_spacing_ms of axyb_stream_options: chosen from the residuals' autocorrelation. */
+#define AXYB_STREAM_SPACING_AUTO (-1.0)
 
 /* Validation of one stream (the solve calls them too; tools call them first to map a sample
  * index to a file line). Tracker: times strictly increasing, visible samples' A finite and
