@@ -111,6 +111,9 @@ void daemon_set_error(axybd *d, const char *fmt, ...) __attribute__((format(prin
 void daemon_clear_error(axybd *d, int src, const char *why);
 void daemon_station_params(const config *c, station_params *p);
 void daemon_save_pairs(axybd *d);
+/* pairs.json as the start of a new history (after RESET: the archived pairs are not kept as
+ * pairs.json.bak, which a corrupt pairs.json would fall back to). */
+void daemon_save_pairs_restart(axybd *d);
 void daemon_save_calibration(axybd *d);
 /* After a kinematic solve: $STATE_DIRECTORY/model.ini (DH robot) or model.urdf (URDF robot). */
 void daemon_save_model(axybd *d);

@@ -158,7 +158,7 @@ void commands_on_message(const lcm_recv_buf_t *rbuf, const char *channel, void *
         daemon_log("command: reset (%d pairs archived%s%s)", n, n ? " as " : "", path);
         store_clear(d->store);
         drift_reset(d);
-        daemon_save_pairs(d);
+        daemon_save_pairs_restart(d); /* no pairs.json.bak of the archived pairs */
         if (d->cont)
             continuous_clear(d->cont); /* the motion before the reset is not solved with */
         /* The guidance was of the archived pairs: what the new collection needs, from scratch. */

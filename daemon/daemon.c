@@ -66,10 +66,11 @@ void daemon_station_params(const config *c, station_params *p)
 
 /* ---- solve, publish, persist --------------------------------------------------------- */
 
-void daemon_save_pairs(axybd *d)
+static void save_pairs(axybd *d, int restart)
 {
     char msg[512];
-    if (store_save(d->store, msg, sizeof msg) != 0) {
+    if ((restart ? store_save_restart(d->store, msg, sizeof msg)
+                 : store_save(d->store, msg, sizeof msg)) != 0) {
         d->save_failed |= 1;
         daemon_set_error(d, "saving pairs: %s", msg);
         d->last_error_src = ERR_SAVE;
@@ -78,6 +79,16 @@ void daemon_save_pairs(axybd *d)
         if (d->save_failed == 0)
             daemon_clear_error(d, ERR_SAVE, "pairs saved again");
     }
+}
+
+void daemon_save_pairs(axybd *d)
+{
+    save_pairs(d, 0);
+}
+
+void daemon_save_pairs_restart(axybd *d)
+{
+    save_pairs(d, 1);
 }
 
 void daemon_save_calibration(axybd *d)

@@ -250,6 +250,9 @@ static void test_commands(void **state)
     int archived = -1;
     assert_int_equal(archive(&h, &archived), 1);
     assert_int_equal(archived, 4);
+    /* The archived pairs are not left as pairs.json.bak either: a corrupt pairs.json would fall
+     * back to it at the next start and bring them back into the solves. */
+    assert_int_equal(pairs_in(&h, "pairs.json.bak"), -1);
     send(&h, &key, AXYB_COMMAND_T_SAVE, 0, now_us());
     send(&h, &key, AXYB_COMMAND_T_SAVE, 0, now_us() + 1);
     status_now(&h);
