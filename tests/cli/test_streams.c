@@ -168,14 +168,43 @@ static void example_streams(void **state)
     assert_true(dist(a, b) < 0.2);
     /* The per-pair residuals name tracker lines. */
     const json_t *pp = json_object_get(json_object_get(out, "residuals"), "per_pair");
-    assert_true(json_array_size(pp) > 300);
+    assert_true(json_array_size(pp) > 50);
     assert_true(json_integer_value(json_object_get(json_array_get(pp, 0), "line")) >= 6);
     assert_non_null(strstr(r.err, "tracker late by"));
     /* The examples' tracker is periodic with 0.5 ms of jitter: the solve used its clock's
      * stamps, and the residual lines above come from the same selection on them. */
     assert_non_null(strstr(r.err, "stamps: tracker fitted to their clock"));
+    /* The default spacing is auto: said on stderr, whatever stride the residuals asked for. */
+    assert_non_null(strstr(r.err, "pairs (spacing "));
+    const size_t chosen = json_array_size(pp);
     json_decref(out);
     json_decref(truth);
+    run_free(&r);
+
+    /* Every sample: the 60 Hz tracker's 360 samples less the dropout's and the edges', at least
+     * as many as auto took, the residual lines still of the same pairs. */
+    char *argv20[] = {AXYB_SOLVE_BIN,
+                      "--model",
+                      "puma560",
+                      "--pair-spacing-ms",
+                      "0",
+                      "--streams",
+                      AXYB_EXAMPLES "/streams-tracker.csv",
+                      AXYB_EXAMPLES "/streams-joints.csv",
+                      NULL};
+    r = run_argv(argv20);
+    if (r.status != 0)
+        fail_msg("--pair-spacing-ms 0: exit %d: %s", r.status, r.err);
+    assert_non_null(strstr(r.err, "pairs (spacing 0 ms)"));
+    out = json_loads(r.out, 0, &je);
+    assert_non_null(out);
+    pp = json_object_get(json_object_get(out, "residuals"), "per_pair");
+    printf("examples: %zu pairs at auto spacing, %zu at every sample\n", chosen,
+           json_array_size(pp));
+    assert_true(json_array_size(pp) > 300 && json_array_size(pp) >= chosen);
+    assert_true(json_integer_value(json_object_get(json_array_get(pp, 1), "line")) >
+                json_integer_value(json_object_get(json_array_get(pp, 0), "line")));
+    json_decref(out);
     run_free(&r);
 }
 
@@ -255,6 +284,16 @@ static void bad_streams(void **state)
     char *argv3[] = {AXYB_SOLVE_BIN, "--streams", AXYB_EXAMPLES "/streams-tracker.csv",
                      AXYB_EXAMPLES "/streams-joints.csv", NULL};
     expect_named(argv3, 64, "--streams needs --model");
+    char *argv4[] = {AXYB_SOLVE_BIN,
+                     "--model",
+                     "puma560",
+                     "--pair-spacing-ms",
+                     "-3",
+                     "--streams",
+                     AXYB_EXAMPLES "/streams-tracker.csv",
+                     AXYB_EXAMPLES "/streams-joints.csv",
+                     NULL};
+    expect_named(argv4, 64, "--pair-spacing-ms '-3': expected auto or 0-10000 ms");
 }
 
 /* Publishes simulated streams on real LCM while lcm-logger records them, converts the log with

@@ -77,6 +77,10 @@ static const char help_text[] =
     "                    joints' for the same instant). axyb-log2csv makes both files from\n"
     "                    an axyb-record log.\n"
     "  --max-offset-ms D with --streams: the offset's search range +-D ms (default 100)\n"
+    "  --pair-spacing-ms auto|MS\n"
+    "                    with --streams: least time between two pairs. auto (default): the\n"
+    "                    least stride at which the residuals are nearly uncorrelated (every\n"
+    "                    sample for white tracker noise); 0: every tracker sample\n"
     "  --sigma-rot DEG   ml/auto: known rotation noise (1 sigma, degrees) of A; default:\n"
     "                    estimated from the data. Per-pair sigma_rot_* columns override it.\n"
     "  --sigma-pos LEN   ml/auto: known position noise (1 sigma, length unit of the file) of\n"
@@ -354,8 +358,9 @@ typedef struct solve_args {
     model_args margs;        /* --model and its options */
     axyb_options opt;
     size_t max_pairs;
-    const char *streams;  /* --streams TRACKER: FILE is then the joints CSV */
-    double max_offset_ms; /* --max-offset-ms */
+    const char *streams;    /* --streams TRACKER: FILE is then the joints CSV */
+    double pair_spacing_ms; /* --pair-spacing-ms (AXYB_STREAM_SPACING_AUTO by default) */
+    double max_offset_ms;   /* --max-offset-ms */
 } solve_args;
 
 /* Returns -1 to go on, else the exit status. */
@@ -372,6 +377,7 @@ static int solve_parse_args(int argc, char **argv, solve_args *a)
                                              {"max-pairs", required_argument, NULL, 'P'},
                                              {"streams", required_argument, NULL, 'S'},
                                              {"max-offset-ms", required_argument, NULL, 'O'},
+                                             {"pair-spacing-ms", required_argument, NULL, 'G'},
                                              {"help", no_argument, NULL, 'h'},
                                              {NULL, 0, NULL, 0}};
     axyb_options_default(&a->opt);
@@ -383,6 +389,7 @@ static int solve_parse_args(int argc, char **argv, solve_args *a)
     a->file = NULL;
     a->max_pairs = SOLVE_DEFAULT_MAX_PAIRS;
     a->streams = NULL;
+    a->pair_spacing_ms = AXYB_STREAM_SPACING_AUTO;
     a->max_offset_ms = 100.0;
     int c;
     double v;
@@ -448,6 +455,13 @@ static int solve_parse_args(int argc, char **argv, solve_args *a)
             if (solve_number(optarg, &v) != 0 || !(v > 0))
                 return usage_error("--max-offset-ms '%s': expected milliseconds > 0", optarg);
             a->max_offset_ms = v;
+            break;
+        case 'G':
+            if (strcmp(optarg, "auto") == 0)
+                v = AXYB_STREAM_SPACING_AUTO;
+            else if (solve_number(optarg, &v) != 0 || !(v >= 0 && v <= 10000))
+                return usage_error("--pair-spacing-ms '%s': expected auto or 0-10000 ms", optarg);
+            a->pair_spacing_ms = v;
             break;
         case 'h':
             fputs(help_text, stdout);
@@ -520,7 +534,8 @@ static int solve_run_streams(const solve_args *a, const axyb_robot_model *model,
         free(jtext);
         return EXIT_INPUT;
     }
-    rc = solve_streams(tname, ttext, tlen, jname, jtext, jlen, model, &a->opt, a->max_offset_ms);
+    rc = solve_streams(tname, ttext, tlen, jname, jtext, jlen, model, &a->opt, a->max_offset_ms,
+                       a->pair_spacing_ms);
     free(ttext);
     free(jtext);
     return rc;

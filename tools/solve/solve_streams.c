@@ -91,7 +91,7 @@ static int refit_joints(axyb_stream_joints *p, size_t n)
 
 int solve_streams(const char *tname, const char *tracker_text, size_t tlen, const char *jname,
                   const char *joints_text, size_t jlen, const axyb_robot_model *model,
-                  const axyb_options *opt, double max_offset_ms)
+                  const axyb_options *opt, double max_offset_ms, double pair_spacing_ms)
 {
     axyb_tracker_stream ts;
     axyb_joint_stream js;
@@ -125,6 +125,7 @@ int solve_streams(const char *tname, const char *tracker_text, size_t tlen, cons
     axyb_stream_options_default(&so);
     so.solve = *opt;
     so.max_offset_ms = max_offset_ms;
+    so.pair_spacing_ms = pair_spacing_ms;
     res = calloc(ts.count ? ts.count : 1, sizeof *res);
     pairs = calloc(ts.count ? ts.count : 1, sizeof *pairs);
     src = calloc(ts.count ? ts.count : 1, sizeof *src);
@@ -164,6 +165,7 @@ int solve_streams(const char *tname, const char *tracker_text, size_t tlen, cons
         goto done;
     }
     size_t m = 0;
+    so.pair_spacing_ms = out.spacing_ms; /* what auto chose */
     if (axyb_stream_pairs(model, ts.samples, ts.count, js.samples, js.count, out.tracker_late_ms,
                           &so, pairs, src, ts.count, &m, NULL, &err) != AXYB_OK ||
         m != out.pairs) {
@@ -175,9 +177,9 @@ int solve_streams(const char *tname, const char *tracker_text, size_t tlen, cons
         lines[i] = ts.lines[src[i]];
     fprintf(stderr,
             "axyb-solve: tracker late by %.3f ms (std %.3f; coarse %.2f, correlation %.3f), %zu "
-            "pairs from %zu tracker and %zu joint samples\n",
-            out.tracker_late_ms, out.std_ms, out.coarse_ms, out.coarse_peak, out.pairs, ts.count,
-            js.count);
+            "pairs (spacing %g ms) from %zu tracker and %zu joint samples\n",
+            out.tracker_late_ms, out.std_ms, out.coarse_ms, out.coarse_peak, out.pairs,
+            out.spacing_ms, ts.count, js.count);
     fprintf(stderr,
             "axyb-solve: stamps: tracker %s (period %.1f us, jitter rms %.0f us), joints %s "
             "(period %.1f us, jitter rms %.0f us)\n",
