@@ -147,7 +147,9 @@ typedef struct axyb_stream_result {
      * sample give their autocorrelation at lags of 1, 2, ... samples, and the final solve takes
      * every k-th sample for the least k whose autocorrelation is below 0.1 (at most 100 ms): white
      * tracker noise gives every sample, noise filtered or correlated over a few frames a stride
-     * that keeps the pairs nearly independent, as axyb_solve's covariance assumes. */
+     * that keeps the pairs nearly independent, as axyb_solve's covariance assumes. A smooth
+     * systematic error (joint interpolation, the robot's own geometry) correlates the residuals
+     * too and gets the 100 ms cap: more samples of the same motion would not average it away. */
     double spacing_ms;
     double autocorr_lag1; /* AUTO only: the residuals' autocorrelation one sample apart */
 } axyb_stream_result;
