@@ -141,6 +141,21 @@ int sys_stop(pid_t pid, double timeout_s)
     return rc;
 }
 
+int sys_stop_listening(lcm_t *lcm, pid_t pid, double timeout_s)
+{
+    if (pid <= 0)
+        return -1;
+    kill(pid, SIGTERM);
+    for (double t = 0; t < timeout_s; t += 0.05) {
+        lcm_handle_timeout(lcm, 50);
+        int rc = sys_wait(pid, 0);
+        if (rc != -2)
+            return rc;
+    }
+    sys_stop(pid, 1.0); /* then SIGKILL */
+    return -1;          /* not stopped in time */
+}
+
 void sys_dump(const char *log_path)
 {
     FILE *f = fopen(log_path, "r");

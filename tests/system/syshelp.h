@@ -27,6 +27,10 @@ pid_t sys_spawn(char *const argv[], const char *log_path, char *const env[]);
 /* SIGTERM, then waits up to timeout_s (SIGKILL after that). Returns the exit status, or 128 +
  * signal number if it died by a signal, or -1 if it had to be killed. */
 int sys_stop(pid_t pid, double timeout_s);
+/* sys_stop while lcm's subscriptions keep being handled until the process has exited: whatever
+ * axybd publishes before it exits is heard (a solve that ends at the stop is published and
+ * written to calibration.json in one step, so the last message heard is the file's). */
+int sys_stop_listening(lcm_t *lcm, pid_t pid, double timeout_s);
 /* Waits up to timeout_s for the process to exit by itself; same return values as sys_stop, or
  * -2 if it is still running. */
 int sys_wait(pid_t pid, double timeout_s);

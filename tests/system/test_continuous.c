@@ -248,21 +248,6 @@ static char *read_text(const char *path, char *buf, size_t cap)
     return buf;
 }
 
-/* SIGTERM, listening until axybd has exited: whatever it publishes before it exits is seen (a
- * solve that ends at the stop is published and written to calibration.json in one step). */
-static int stop_listening(lcm_t *lcm, pid_t pid, double timeout_s)
-{
-    kill(pid, SIGTERM);
-    for (double t = 0; t < timeout_s; t += 0.05) {
-        lcm_handle_timeout(lcm, 50);
-        int rc = sys_wait(pid, 0);
-        if (rc != -2)
-            return rc;
-    }
-    sys_stop(pid, 1.0); /* then SIGKILL */
-    return -1;          /* not stopped in time */
-}
-
 static void run(int mode)
 {
     static const char *const names[] = {"continuous", "stations", "both", "continuous_hijack",
@@ -373,7 +358,7 @@ static void run(int mode)
         pump(lcm, 0.1);
     double answered = mono() - command_at;
     pump(lcm, 1.5); /* a status after it */
-    int daemon_rc = stop_listening(lcm, daemon, 10.0);
+    int daemon_rc = sys_stop_listening(lcm, daemon, 10.0);
     axyb_calibration_t_unsubscribe(lcm, sc);
     axyb_daemon_status_t_unsubscribe(lcm, ss);
     lcm_destroy(lcm);

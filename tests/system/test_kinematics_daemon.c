@@ -387,9 +387,10 @@ static void test_daemon_kinematics(void **state)
             quiet_since = now_s();
         }
     }
+    /* A solve queued at the stop still ends (and is published, and saved) before axybd exits. */
+    int daemon_rc = sys_stop_listening(lcm, daemon, 30.0);
     axyb_calibration_t_unsubscribe(lcm, sub);
     lcm_destroy(lcm);
-    int daemon_rc = sys_stop(daemon, 10.0);
 
     printf("[%s] %d calibrations (%d kinematic), last: %d pairs, status %d, num_kinematic %d; "
            "sim rc %d, axybd rc %d\n  diagnostics: %s\n",
@@ -418,9 +419,9 @@ static void test_daemon_kinematics(void **state)
     double d[4];
     sys_errors(&ftool, &l.tool, &d[0], &d[1]);
     sys_errors(&fbase, &l.base, &d[2], &d[3]);
-    assert_true(d[0] < 1e-4 && d[2] < 1e-4 && d[1] < 1e-5 && d[3] < 1e-5);
     const int has_block = strstr(json, "\"kinematics\"") != NULL;
-    free(json);
+    free(json); /* before the assertions: a failed one then leaks nothing */
+    assert_true(d[0] < 1e-4 && d[2] < 1e-4 && d[1] < 1e-5 && d[3] < 1e-5);
     snprintf(path, sizeof path, "%s/model.ini", dir);
 
     axyb_transform bt_tool, bt_base;
