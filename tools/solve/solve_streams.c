@@ -55,36 +55,21 @@ static const char *clock_word(axyb_clock_state s)
     }
 }
 
-/* A stream's stamps replaced by its fitted clock's, as axyb_stream_solve did; 0, or -1 out of
- * memory. */
-static int refit_tracker(axyb_stream_pose *p, size_t n)
+/* A stream's stamps replaced by its fitted clock's, as axyb_stream_solve did: n items of `size`
+ * bytes, each starting with its int64_t utime (axyb_stream_pose, axyb_stream_joints); 0, or -1
+ * out of memory. */
+static int refit(void *items, size_t n, size_t size)
 {
-    int64_t *u = malloc((n ? n : 1) * sizeof *u);
+    int64_t *u = calloc(n ? n : 1, sizeof *u);
     if (u == NULL)
         return -1;
     for (size_t i = 0; i < n; ++i)
-        u[i] = p[i].utime;
+        memcpy(&u[i], (char *)items + i * size, sizeof *u);
     axyb_stream_clock ck;
     axyb_error err;
     if (axyb_stream_clock_fit(u, n, u, &ck, &err) == AXYB_OK)
         for (size_t i = 0; i < n; ++i)
-            p[i].utime = u[i];
-    free(u);
-    return 0;
-}
-
-static int refit_joints(axyb_stream_joints *p, size_t n)
-{
-    int64_t *u = malloc((n ? n : 1) * sizeof *u);
-    if (u == NULL)
-        return -1;
-    for (size_t i = 0; i < n; ++i)
-        u[i] = p[i].utime;
-    axyb_stream_clock ck;
-    axyb_error err;
-    if (axyb_stream_clock_fit(u, n, u, &ck, &err) == AXYB_OK)
-        for (size_t i = 0; i < n; ++i)
-            p[i].utime = u[i];
+            memcpy((char *)items + i * size, &u[i], sizeof *u);
     free(u);
     return 0;
 }
@@ -158,8 +143,9 @@ int solve_streams(const char *tname, const char *tracker_text, size_t tlen, cons
     /* The same selection again, for the tracker line of each pair's residual: on the stamps the
      * solve used (its clock fit, where it kept one; the fit is deterministic). */
     if ((out.tracker_clock.state == AXYB_CLOCK_FITTED &&
-         refit_tracker(ts.samples, ts.count) != 0) ||
-        (out.joints_clock.state == AXYB_CLOCK_FITTED && refit_joints(js.samples, js.count) != 0)) {
+         refit(ts.samples, ts.count, sizeof *ts.samples) != 0) ||
+        (out.joints_clock.state == AXYB_CLOCK_FITTED &&
+         refit(js.samples, js.count, sizeof *js.samples) != 0)) {
         fputs("axyb-solve: out of memory\n", stderr);
         rc = S_FAIL;
         goto done;
