@@ -145,16 +145,57 @@ static int save_model_file(axybd *d, const char *name, char *text, const char *w
     return rc;
 }
 
+/* A published calibration that is BASE/TOOL only (fewer than kinematics_min_pairs pairs, a
+ * failed kinematic solve, kinematics off): its BASE and TOOL are of the nominal [robot] model, and
+ * a calibrated model.ini / model.urdf of an earlier solve beside calibration.json would pair with
+ * them into predictions off by the robot's geometry error. It is kept as NAME.stale instead (an
+ * older .stale is replaced: it is an output, the pairs it came from are kept). 0 or -1. */
+static int set_aside_model(axybd *d)
+{
+    static const char *const names[] = {"model.ini", "model.urdf"};
+    int rc = 0;
+    for (size_t i = 0; i < sizeof names / sizeof names[0]; ++i) {
+        char from[4200], to[4208];
+        snprintf(from, sizeof from, "%s/%s", d->state_dir, names[i]);
+        snprintf(to, sizeof to, "%s.stale", from);
+        if (access(from, F_OK) != 0)
+            continue;
+        if (rename(from, to) != 0) {
+            daemon_set_error(d, "setting aside %s: %s (it is not of calibration.json)", from,
+                             strerror(errno));
+            rc = -1;
+        } else {
+            daemon_log("%s set aside as %s.stale: the calibration is BASE/TOOL of the nominal "
+                       "[robot] model",
+                       names[i], names[i]);
+        }
+    }
+    return rc;
+}
+
 /* After a kinematic solve: the calibrated model as model.ini (a DH robot: the INI model format,
  * lengths in the pose data's unit) or model.urdf (a URDF robot: its model_file with the chain's
  * joint origins calibrated). They are outputs for other tools (axyb-predict --model); the
- * daemon itself always starts from the nominal [robot] model (daemon/README.md). */
+ * daemon itself always starts from the nominal [robot] model (daemon/README.md). After any other
+ * solve, they are set aside (set_aside_model): the state directory never holds a model.ini that
+ * calibration.json's BASE and TOOL are not of. */
 void daemon_save_model(axybd *d)
 {
     policy_result r;
     policy_get_result(d->pol, &r);
-    if (r.kin == NULL || r.outcome != POLICY_SOLVED)
+    if (r.outcome != POLICY_SOLVED)
         return;
+    if (r.kin == NULL) {
+        if (set_aside_model(d) != 0) {
+            d->save_failed |= 4;
+            d->last_error_src = ERR_SAVE;
+        } else if (d->save_failed & 4) {
+            d->save_failed &= ~4;
+            if (d->save_failed == 0)
+                daemon_clear_error(d, ERR_SAVE, "model files in order again");
+        }
+        return;
+    }
     axyb_error e;
     memset(&e, 0, sizeof e);
     int rc;

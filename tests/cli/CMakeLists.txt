@@ -9,7 +9,8 @@ add_test(NAME test_cli_refined COMMAND test_cli refined)
 set_tests_properties(test_cli_refined PROPERTIES TIMEOUT 120 LABELS cli
                      ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=stdout")
 # axyb-predict, and axyb-solve's model options (URDF, --tip-link, --length-unit).
-axyb_add_test(NAME test_predict SOURCES test_predict.c LIBS m LABELS cli TIMEOUT 120)
+axyb_add_test(NAME test_predict SOURCES test_predict.c LIBS PkgConfig::JANSSON m LABELS cli
+              TIMEOUT 120)
 target_compile_definitions(test_predict PRIVATE AXYB_PREDICT_BIN="$<TARGET_FILE:axyb-predict>"
                                                 AXYB_SOLVE_BIN="$<TARGET_FILE:axyb-solve>")
 add_dependencies(test_predict axyb-predict axyb-solve)

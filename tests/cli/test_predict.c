@@ -2,7 +2,8 @@
  * binaries spawned on temporary files. Predictions are checked against the example cell's own
  * tracker poses (noise-free a_* columns of tools/solve/examples/puma-joints.csv with the truth
  * puma-truth.json) and against forward kinematics multiplied out here from the published tables,
- * not against the library's FK. */
+ * not against the library's FK; a kinematic calibration's predictions against the actual robot
+ * the example data was made with (puma-kinematic-truth.json, multiplied out here). */
 #include <errno.h>
 #include <fcntl.h>
 #include <math.h>
@@ -17,6 +18,7 @@
 #include <unistd.h>
 
 #include <cmocka.h>
+#include <jansson.h>
 
 #include "test_spawn.h"
 
@@ -412,6 +414,222 @@ static void solve_with_urdf(void **state)
     run_free(&r);
 }
 
+/* a = a * Ry(beta). */
+static void rot_y(mat4 T, double b)
+{
+    mat4 m = {{cos(b), 0, sin(b), 0}, {0, 1, 0, 0}, {-sin(b), 0, cos(b), 0}, {0, 0, 0, 1}};
+    mat_mul(T, m);
+}
+
+static void json_mat4(json_t *root, const char *key, mat4 T)
+{
+    json_t *m = json_object_get(json_object_get(root, key), "matrix");
+    assert_true(json_array_size(m) == 4);
+    for (int i = 0; i < 4; i++)
+        for (int j = 0; j < 4; j++)
+            T[i][j] = json_number_value(json_array_get(json_array_get(m, (size_t)i), (size_t)j));
+}
+
+/* The q1..q6 of each data row of the example file; returns the count. */
+static int read_joint_rows(const char *path, double (*q)[6], int max)
+{
+    char *csv = slurp(path);
+    int n = 0;
+    for (char *line = strtok(csv, "\n"); line != NULL && n < max; line = strtok(NULL, "\n")) {
+        if (line[0] == '#' || strncmp(line, "a_tx", 4) == 0)
+            continue;
+        char *s = line, *end;
+        for (int k = 0; k < 13; k++) {
+            const double v = strtod(s, &end);
+            assert_true(end != s);
+            if (k >= 7)
+                q[n][k - 7] = v;
+            s = end + 1;
+        }
+        n++;
+    }
+    free(csv);
+    return n;
+}
+
+/* Largest position error of predicted poses against the actual robot's. */
+static double worst_position(const double (*p)[7], const mat4 *truth, int n)
+{
+    double worst = 0;
+    for (int i = 0; i < n; i++) {
+        const double dx = p[i][0] - truth[i][0][3], dy = p[i][1] - truth[i][1][3],
+                     dz = p[i][2] - truth[i][2][3];
+        worst = fmax(worst, sqrt(dx * dx + dy * dy + dz * dz));
+    }
+    return worst;
+}
+
+/* A kinematic calibration (axyb-solve --kinematics) carries the robot's calibrated geometry:
+ * with the nominal model, axyb-predict applies it (noted), and predicts what the calibrated
+ * model written with it predicts - two separate paths to the same geometry - and the actual
+ * robot's poses to the noise's level; the same BASE and TOOL with the nominal geometry (the
+ * block removed) are a millimetre off. A model the calibration is not of is refused. */
+static void kinematic_calibration(void **state)
+{
+    (void)state;
+    const char *data = EXAMPLES "puma-kinematic.csv";
+    run_result r = run(AXYB_SOLVE_BIN, "--model", "puma560", "--kinematics", "--write-model",
+                       tmp("kin.ini"), data, NULL);
+    expect(&r, 0, NULL);
+    write_file(tmp("kin.json"), r.out);
+    /* The same file without its kinematics block: BASE/TOOL as if of the nominal model. */
+    char *k = strstr(r.out, "\"kinematics\"");
+    assert_non_null(k);
+    memcpy(k, "\"kinematicz\"", 12);
+    write_file(tmp("kin-bare.json"), r.out);
+    run_free(&r);
+
+    /* The actual robot: [theta, d, alpha, a, beta] per joint, BASE and TOOL. */
+    json_error_t jerr;
+    json_t *truth = json_load_file(EXAMPLES "puma-kinematic-truth.json", 0, &jerr);
+    assert_non_null(truth);
+    mat4 base, tool;
+    json_mat4(truth, "base_in_world", base);
+    json_mat4(truth, "tool_in_flange", tool);
+    json_t *joints = json_object_get(truth, "joints");
+    assert_int_equal(json_array_size(joints), 6);
+    static double q[128][6];
+    static mat4 actual[128];
+    const int n = read_joint_rows(data, q, 128);
+    assert_true(n >= 50);
+    for (int i = 0; i < n; i++) {
+        memcpy(actual[i], base, sizeof(mat4));
+        for (size_t j = 0; j < 6; j++) {
+            json_t *row = json_array_get(joints, j);
+            double v[5];
+            for (size_t c = 0; c < 5; c++)
+                v[c] = json_number_value(json_array_get(row, c));
+            dh(actual[i], q[i][j] + v[0], v[1], v[3], v[2]);
+            rot_y(actual[i], v[4]);
+        }
+        mat_mul(actual[i], tool);
+    }
+    json_decref(truth);
+
+    static double applied[128][7], written[128][7], bare[128][7];
+    r = run(AXYB_PREDICT_BIN, "--model", "puma560", "--calibration", tmp("kin.json"), data, NULL);
+    expect(&r, 0, "kinematic calibration: its robot geometry applied to puma560");
+    assert_int_equal(read_poses(r.out, applied, 128), n);
+    run_free(&r);
+    r = run(AXYB_PREDICT_BIN, "--model", tmp("kin.ini"), "--calibration", tmp("kin.json"), data,
+            NULL);
+    expect(&r, 0, NULL);
+    assert_null(strstr(r.err, "applied")); /* already the calibrated model */
+    assert_int_equal(read_poses(r.out, written, 128), n);
+    run_free(&r);
+    r = run(AXYB_PREDICT_BIN, "--model", "puma560", "--calibration", tmp("kin-bare.json"), data,
+            NULL);
+    expect(&r, 0, NULL);
+    assert_int_equal(read_poses(r.out, bare, 128), n);
+    run_free(&r);
+    for (int i = 0; i < n; i++)
+        for (int c = 0; c < 7; c++)
+            assert_true(fabs(applied[i][c] - written[i][c]) <=
+                        1e-9 * fmax(1.0, fabs(written[i][c])));
+    const double e_applied = worst_position(applied, actual, n);
+    const double e_bare = worst_position(bare, actual, n);
+    print_message("worst position error vs the actual robot: %.4f mm with the calibrated geometry, "
+                  "%.4f mm with the nominal one\n",
+                  e_applied, e_bare);
+    assert_true(e_applied < 0.1);
+    assert_true(e_bare > 0.5);
+
+    /* Another model, or the same in another length unit: refused, naming a parameter. */
+    r = run(AXYB_PREDICT_BIN, "--model", "ur5e", "--calibration", tmp("kin.json"), data, NULL);
+    expect(&r, 2, "a kinematic calibration of another model");
+    assert_string_equal(r.out, "");
+    run_free(&r);
+    r = run(AXYB_PREDICT_BIN, "--model", "puma560", "--length-unit", "m", "--calibration",
+            tmp("kin.json"), data, NULL);
+    expect(&r, 2, "of joint");
+    run_free(&r);
+    /* A malformed block names what is wrong. */
+    char *text = slurp(tmp("kin.json"));
+    char *e = strstr(text, "\"estimate\"");
+    assert_non_null(e);
+    memcpy(e, "\"estimatz\"", 10);
+    write_file(tmp("kin-broken.json"), text);
+    free(text);
+    r = run(AXYB_PREDICT_BIN, "--model", "puma560", "--calibration", tmp("kin-broken.json"), data,
+            NULL);
+    expect(&r, 2, "kinematics.parameters[0]");
+    run_free(&r);
+}
+
+/* The same for a URDF robot: noise-free poses of a UR5e whose DH table is off by up to
+ * 0.5 mm / 0.05 deg (multiplied out here), calibrated from the nominal ur5e_like.urdf. The
+ * geometry applied by axyb-predict (rotation corrections as Exp(r) R) and the URDF axyb-solve
+ * writes (joint origins in xyz/rpy) predict the same poses, and the actual robot's. */
+static void kinematic_calibration_urdf(void **state)
+{
+    (void)state;
+    static const double nominal[6][4] = {{0.1625, 0, M_PI / 2},  {0, -0.425, 0},
+                                         {0, -0.3922, 0},        {0.1333, 0, M_PI / 2},
+                                         {0.0997, 0, -M_PI / 2}, {0.0996, 0, 0}};
+    static const double err[6][4] = {{3e-4, -2e-4, 5e-4, 8e-4}, {-4e-4, 3e-4, -6e-4, -5e-4},
+                                     {2e-4, 5e-4, 7e-4, 3e-4},  {-3e-4, -4e-4, -8e-4, 6e-4},
+                                     {5e-4, 2e-4, 4e-4, -7e-4}, {-2e-4, -3e-4, -5e-4, 4e-4}};
+    enum { N = 60 };
+    static mat4 actual[N];
+    FILE *f = fopen(tmp("cell.csv"), "w");
+    assert_non_null(f);
+    fprintf(f, "a_tx,a_ty,a_tz,a_qw,a_qx,a_qy,a_qz,q1,q2,q3,q4,q5,q6\n");
+    uint64_t s = 7;
+    for (int i = 0; i < N; i++) {
+        double q[6];
+        for (int j = 0; j < 6; j++) {
+            s = s * 6364136223846793005ull + 1442695040888963407ull;
+            q[j] = ((double)(s >> 11) / 9007199254740992.0 - 0.5) * 3.0;
+        }
+        /* err: d, a (m), alpha, theta (rad) */
+        mat4 T = {{0, -1, 0, 1.0}, {1, 0, 0, -0.5}, {0, 0, 1, 0.25}, {0, 0, 0, 1}};
+        for (int j = 0; j < 6; j++)
+            dh(T, q[j] + err[j][3], nominal[j][0] + err[j][0], nominal[j][1] + err[j][1],
+               nominal[j][2] + err[j][2]);
+        mat4 tool = {{1, 0, 0, 0.01}, {0, 0, -1, 0.02}, {0, 1, 0, 0.1}, {0, 0, 0, 1}};
+        mat_mul(T, tool);
+        memcpy(actual[i], T, sizeof(mat4));
+        double qt[4];
+        quat(T, qt);
+        fprintf(f, "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g", T[0][3], T[1][3], T[2][3], qt[0],
+                qt[1], qt[2], qt[3]);
+        for (int j = 0; j < 6; j++)
+            fprintf(f, ",%.17g", q[j]);
+        fprintf(f, "\n");
+    }
+    assert_int_equal(fclose(f), 0);
+    const char *urdf = MODELS "ur5e_like.urdf";
+    run_result r = run(AXYB_SOLVE_BIN, "--model", urdf, "--base-link", "base_link", "--tip-link",
+                       "tool0", "--length-unit", "m", "--kinematics", "--write-model",
+                       tmp("kin.urdf"), tmp("cell.csv"), NULL);
+    expect(&r, 0, NULL);
+    write_file(tmp("kin.json"), r.out);
+    run_free(&r);
+    static double applied[N][7], written[N][7];
+    r = run(AXYB_PREDICT_BIN, "--model", urdf, "--base-link", "base_link", "--tip-link", "tool0",
+            "--length-unit", "m", "--calibration", tmp("kin.json"), tmp("cell.csv"), NULL);
+    expect(&r, 0, "its robot geometry applied");
+    assert_int_equal(read_poses(r.out, applied, N), N);
+    run_free(&r);
+    r = run(AXYB_PREDICT_BIN, "--model", tmp("kin.urdf"), "--base-link", "base_link", "--tip-link",
+            "tool0", "--length-unit", "m", "--calibration", tmp("kin.json"), tmp("cell.csv"), NULL);
+    expect(&r, 0, NULL);
+    assert_null(strstr(r.err, "applied"));
+    assert_int_equal(read_poses(r.out, written, N), N);
+    run_free(&r);
+    for (int i = 0; i < N; i++)
+        for (int c = 0; c < 7; c++)
+            assert_true(fabs(applied[i][c] - written[i][c]) <= 1e-9);
+    const double e = worst_position(applied, actual, N);
+    print_message("URDF: worst position error vs the actual robot %.3g m\n", e);
+    assert_true(e < 1e-7);
+}
+
 static int setup(void **state)
 {
     (void)state;
@@ -422,8 +640,9 @@ static int setup(void **state)
 static int teardown(void **state)
 {
     (void)state;
-    static const char *const names[] = {"stdout", "stderr",   "q.csv",
-                                        "ur.csv", "cal.json", "cell.csv"};
+    static const char *const names[] = {"stdout",        "stderr",          "q.csv",   "ur.csv",
+                                        "cal.json",      "cell.csv",        "kin.ini", "kin.json",
+                                        "kin-bare.json", "kin-broken.json", "kin.urdf"};
     for (size_t i = 0; i < sizeof names / sizeof names[0]; ++i)
         unlink(tmp(names[i]));
     rmdir(dir);
@@ -433,9 +652,14 @@ static int teardown(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(help_and_usage), cmocka_unit_test(example_truth),
-        cmocka_unit_test(fk_alone),       cmocka_unit_test(urdf_model),
-        cmocka_unit_test(bad_input),      cmocka_unit_test(solve_with_urdf),
+        cmocka_unit_test(help_and_usage),
+        cmocka_unit_test(example_truth),
+        cmocka_unit_test(fk_alone),
+        cmocka_unit_test(urdf_model),
+        cmocka_unit_test(bad_input),
+        cmocka_unit_test(solve_with_urdf),
+        cmocka_unit_test(kinematic_calibration),
+        cmocka_unit_test(kinematic_calibration_urdf),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

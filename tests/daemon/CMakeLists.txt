@@ -38,7 +38,7 @@ target_include_directories(axybd_harness PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CM
 target_compile_definitions(axybd_harness PRIVATE AXYB_BINARY_DIR="${PROJECT_BINARY_DIR}")
 target_link_libraries(axybd_harness PUBLIC axyb axyb_lcmtypes axyb_auth PkgConfig::LCM ${CMOCKA_LIBRARY}
                       m)
-foreach(t restart notify invalid flood stall status commands)
+foreach(t restart notify invalid flood stall status commands model_file)
   axyb_add_test(NAME daemon_${t} SOURCES test_${t}.c LIBS axybd_harness axyb_formats
                 LABELS daemon TIMEOUT 90)
   add_dependencies(daemon_${t} axybd)

@@ -11,6 +11,7 @@
 
 #include "axyb/axyb.h"
 #include "axyb/formats.h"
+#include "axyb/kinematics_json.h"
 #include "axyb/version.h"
 #include "escape.h"
 #include "model_args.h"
@@ -35,7 +36,12 @@ static const char help_text[] =
     "Options:\n" MODEL_ARGS_HELP "  --calibration CAL.json\n"
     "                    BASE (base_in_world) and TOOL (tool_in_flange) from what axyb-solve\n"
     "                    prints or the daemon's calibration.json. Without it the output is\n"
-    "                    FK(q) alone, T_base_flange.\n"
+    "                    FK(q) alone, T_base_flange. A kinematic calibration (axyb-solve\n"
+    "                    --kinematics, axybd with [solve] kinematics) carries the robot's\n"
+    "                    calibrated geometry: MODEL is then either the nominal model it was\n"
+    "                    calibrated from (the geometry is applied to it, noted on stderr) or\n"
+    "                    the calibrated model written with it (--write-model, model.ini,\n"
+    "                    model.urdf); another model is an error (exit 2).\n"
     "  -h, --help        this text\n"
     "      --version     the version\n"
     "\n"
@@ -284,7 +290,16 @@ static int predict_run(const predict_args *a)
             return EXIT_INPUT;
         }
         axyb_status st = axyb_calibration_parse(text, len, &tool, &base, &err);
+        /* A kinematic calibration's BASE and TOOL hold only with its calibrated geometry. */
+        int applied = 0;
+        if (st == AXYB_OK)
+            st = axyb_kinematics_json_model(text, len, &model, &model, &applied, &err);
         free(text);
+        if (st == AXYB_OK && applied)
+            escape_printf(stderr,
+                          "axyb-predict: note: %s is a kinematic calibration: its robot "
+                          "geometry applied to %s\n",
+                          a->calibration, a->margs.model);
         if (st != AXYB_OK) {
             if (err.line > 0)
                 escape_printf(stderr, "%s:%d: %s\n", a->calibration, err.line, err.message);

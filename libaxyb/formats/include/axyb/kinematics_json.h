@@ -23,6 +23,26 @@ extern "C" {
 char *axyb_kinematics_json(const axyb_kin_result *kin, const double *covariance,
                            const axyb_residual *residuals, size_t m, const int *lines);
 
+/* The robot model a calibration JSON's BASE and TOOL belong to. A kinematic calibration's BASE and
+ * TOOL are only right with its calibrated geometry: with the nominal model they are off by the
+ * robot's own error (mm on a real arm), so the two must never be combined by mistake.
+ *   text, len: a calibration JSON (what axyb-solve prints, the daemon's calibration.json).
+ *   model:     the model the user gives.
+ * Without a "kinematics" object the calibration is BASE/TOOL on the user's model: *out = *model,
+ * *applied = 0. With one, model must be one of:
+ *   - the calibration's nominal model: every DH value and chain translation of the block equals
+ *     its "nominal" (to 1e-9 relative). *out = model with the block's estimates applied (DH values
+ *     and translations set; chain rotations R = Exp(r) R_nominal, r the block's origin_r* / tip_r*
+ *     estimate, as axyb_kinematics_solve reports them), *applied = 1;
+ *   - the calibrated model itself (the model.ini / OUT.urdf written with the calibration): every
+ *     value equals its "estimate". *out = *model, *applied = 0.
+ * The nominal test comes first, so a block whose estimates equal its nominals is applied (a no-op
+ * for DH values; a chain's rotation corrections are applied then).
+ * Errors: AXYB_EPARSE (not JSON, a malformed block), AXYB_EINPUT (the block is of another model:
+ * the message names the first parameter that is neither, with the three values), AXYB_EINVAL. */
+axyb_status axyb_kinematics_json_model(const char *text, size_t len, const axyb_robot_model *model,
+                                       axyb_robot_model *out, int *applied, axyb_error *err);
+
 #ifdef __cplusplus
 }
 #endif
