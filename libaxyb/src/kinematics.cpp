@@ -877,7 +877,6 @@ axyb_status load_samples(const axyb_kin_sample *samples, std::size_t m, const ax
                          const axyb_kin_options &o, Problem *P, axyb_error *err)
 {
     P->d.resize(m);
-    Vec3 c = Vec3::Zero();
     for (std::size_t i = 0; i < m; ++i) {
         const axyb_kin_sample &s = samples[i];
         for (int j = 0; j < md.joints; ++j)
@@ -905,13 +904,9 @@ axyb_status load_samples(const axyb_kin_sample *samples, std::size_t m, const ax
                              "sample %zu: sigma_rot and sigma_pos must be finite and >= 0", i);
         x.sr = s.sigma_rot;
         x.sp = s.sigma_pos;
-        c += x.A.t;
     }
-    c /= double(m);
-    double ss = 0;
-    for (const Sample &x : P->d)
-        ss += (x.A.t - c).squaredNorm();
-    P->len = std::sqrt(ss / double(m));
+    // Robust (noise.hpp): one huge tracker translation must not set the sigma floors' length.
+    P->len = robust_spread(m, [P](std::size_t i) { return P->d[i].A.t; });
     if (!(P->len > 0))
         P->len = 1.0;
     return AXYB_OK;

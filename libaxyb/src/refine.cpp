@@ -48,7 +48,6 @@ axyb_status make_problem(const axyb_pair *pairs, std::size_t m, const axyb_optio
                          "options: sigma_rot and sigma_pos must be finite and >= 0 (0 = estimate)");
     P->d.resize(m);
     P->inlier.assign(m, 1);
-    Vec3 ca = Vec3::Zero(), cb = Vec3::Zero();
     for (std::size_t i = 0; i < m; ++i) {
         const axyb_pair &p = pairs[i];
         if (!(std::isfinite(p.sigma_rot) && p.sigma_rot >= 0) ||
@@ -59,17 +58,10 @@ axyb_status make_problem(const axyb_pair *pairs, std::size_t m, const axyb_optio
         P->d[i].B = pose_from(p.B);
         P->d[i].sr = p.sigma_rot;
         P->d[i].sp = p.sigma_pos;
-        ca += P->d[i].A.t;
-        cb += P->d[i].B.t;
     }
-    ca /= double(m);
-    cb /= double(m);
-    double sa = 0, sb = 0;
-    for (const Data &d : P->d) {
-        sa += (d.A.t - ca).squaredNorm();
-        sb += (d.B.t - cb).squaredNorm();
-    }
-    P->len = std::sqrt(std::max(sa, sb) / double(m));
+    // The larger of A's and B's robust spread (noise.hpp): one huge translation must not set it.
+    P->len = std::max(robust_spread(m, [P](std::size_t i) { return P->d[i].A.t; }),
+                      robust_spread(m, [P](std::size_t i) { return P->d[i].B.t; }));
     if (!(P->len > 0))
         P->len = 1.0; // no translation at all: nothing to keep scale-free
     P->rot_given = o.sigma_rot > 0;

@@ -788,6 +788,52 @@ void test_covariance_output(void **)
     assert_true(r.folds == 5 && r.cv_position > 0 && r.cv_position < 0.5);
 }
 
+// Issue 10 item 1 (audit G2): one huge tracker translation among noisy samples. The calibration's
+// characteristic length was the RMS spread of all A translations, so the sigma floors grew with
+// the outlier: at 1e30 TOOL came out ~1e8 mm, rms 2.4e8, exit 0 in axyb-solve. Now the sample is
+// flagged and the result stays at the clean one (or, at least, the solve refuses it by index).
+void test_huge_translation(void **)
+{
+    std::mt19937_64 rng(12);
+    Cell c = puma_cell();
+    axyb_kin_options o;
+    opts_default(&o);
+    const auto clean = make_samples(rng, c, 60, 0.005 * kDeg, 0.05);
+    axyb_kin_result r0;
+    assert_int_equal(calibrate(c, clean, o, &r0), AXYB_OK);
+    for (double v : {1e12, 1e30, 1e70}) {
+        auto s = clean;
+        s[5].A.t[0] = v;
+        std::vector<axyb_residual> res(s.size());
+        axyb_kin_result r;
+        axyb_error e;
+        const axyb_status st =
+            axyb_kinematics_solve(&c.nominal, s.data(), s.size(), &o, &r, res.data(), nullptr, &e);
+        if (st == AXYB_EINPUT) {
+            assert_int_equal(e.index, 5);
+            continue;
+        }
+        if (st != AXYB_OK)
+            fail_msg("a_tx = %g: %s: %s", v, axyb_status_name(st), e.message);
+        assert_true(res[5].outlier != 0);
+        double dt = 0, db = 0;
+        for (int k = 0; k < 3; ++k) {
+            dt = std::fmax(dt, std::fabs(r.tool.t[k] - r0.tool.t[k]));
+            db = std::fmax(db, std::fabs(r.base.t[k] - r0.base.t[k]));
+        }
+        if (!(dt < 0.1 && db < 0.1))
+            fail_msg("a_tx = %g: TOOL off the clean fit by %g, BASE by %g", v, dt, db);
+        if (!(r.sigma_pos < 2.0 * r0.sigma_pos && r.rms_position < 2.0 * r0.rms_position &&
+              r.cv_position < 2.0 * r0.cv_position))
+            fail_msg("a_tx = %g: sigma_pos %g (clean %g), rms %g (%g), cv %g (%g)", v, r.sigma_pos,
+                     r0.sigma_pos, r.rms_position, r0.rms_position, r.cv_position, r0.cv_position);
+        for (int k = 0; k < r.count; ++k)
+            if (r.param[k].identified && !(r.param[k].std < 2.0 * r0.param[k].std))
+                fail_msg("a_tx = %g: %s std %g, clean %g", v, r.param[k].name, r.param[k].std,
+                         r0.param[k].std);
+    }
+}
+
 } // namespace
 
 int main(void)
@@ -805,6 +851,7 @@ int main(void)
         cmocka_unit_test(test_outliers),
         cmocka_unit_test(test_errors),
         cmocka_unit_test(test_covariance_output),
+        cmocka_unit_test(test_huge_translation),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
