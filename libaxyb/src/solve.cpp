@@ -1,12 +1,16 @@
 // axyb_solve: validation, the uniqueness checks, method dispatch, residuals (solve.h).
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <new>
+#include <vector>
 
 #include <Eigen/Cholesky>
 #include <Eigen/SVD>
 
 #include "core.hpp"
+#include "noise.hpp"
 
 using namespace axyb;
 
@@ -111,6 +115,66 @@ void residuals_quat(const axyb_pair *pairs, std::size_t m, const Eigen::Quaterni
     }
     *rms_position = m > 0 ? std::sqrt(sp / (double)m) : 0.0;
     *rms_rotation = m > 0 ? std::sqrt(sr / (double)m) : 0.0;
+}
+
+// The index of the pair with the largest translation coordinate (A or B), that length in *big.
+std::size_t largest_pair(const axyb_pair *pairs, std::size_t m, double *big)
+{
+    std::size_t worst = 0;
+    *big = -1.0;
+    for (std::size_t i = 0; i < m; ++i)
+        for (int k = 0; k < 3; ++k) {
+            const double v = std::fmax(std::fabs(pairs[i].A.t[k]), std::fabs(pairs[i].B.t[k]));
+            if (v > *big)
+                *big = v, worst = i;
+        }
+    return worst;
+}
+
+// A success is absurd when one of its lengths L (|X.t|, |Y.t|, rms_position, and sigma_pos when
+// refined) exceeds kScaleCap times the data's robust length scale S = max(median_i |A_i.t|,
+// median_i |B_i.t|). Why that scale: |Y.t| <= |A.t| + |X.t| + |B.t| for every pair, and a tool
+// offset is within the reach of the moves, so every length of a sound answer (and its residuals)
+// is of the order of S in any unit; only pairs the solver could not set aside (the linear methods
+// have no outlier handling) push it orders beyond. The median ignores up to half the pairs, so
+// one huge translation does not raise S. S >= L / kScaleCap holds when at least half the pairs
+// have an A (or a B) translation of at least L / kScaleCap: one counting pass, no sort, on the
+// path of every solve. Returns the field's name (with L in *len, S in *scale) or NULL.
+constexpr double kScaleCap = 1e3;
+
+const char *out_of_scale(const axyb_result &r, const axyb_pair *pairs, std::size_t m, double *len,
+                         double *scale)
+{
+    const double tx = std::sqrt(r.X.t[0] * r.X.t[0] + r.X.t[1] * r.X.t[1] + r.X.t[2] * r.X.t[2]);
+    const double ty = std::sqrt(r.Y.t[0] * r.Y.t[0] + r.Y.t[1] * r.Y.t[1] + r.Y.t[2] * r.Y.t[2]);
+    const char *field = "|X.t|";
+    double L = tx;
+    if (ty > L)
+        L = ty, field = "|Y.t|";
+    if (r.rms_position > L)
+        L = r.rms_position, field = "rms_position";
+    if (r.refined && r.sigma_pos > L)
+        L = r.sigma_pos, field = "sigma_pos";
+    if (!(L > 0.0) || m == 0)
+        return nullptr;
+    const double c = L / kScaleCap, c2 = c * c; // c2 may be inf: then no pair reaches it
+    std::size_t na = 0, nb = 0;
+    for (std::size_t i = 0; i < m; ++i) {
+        const double *a = pairs[i].A.t, *b = pairs[i].B.t;
+        na += a[0] * a[0] + a[1] * a[1] + a[2] * a[2] >= c2;
+        nb += b[0] * b[0] + b[1] * b[1] + b[2] * b[2] >= c2;
+    }
+    if (2 * na >= m || 2 * nb >= m)
+        return nullptr;
+    std::vector<double> va(m), vb(m); // rare path: the scale itself, for the message
+    for (std::size_t i = 0; i < m; ++i) {
+        const double *a = pairs[i].A.t, *b = pairs[i].B.t;
+        va[i] = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+        vb[i] = std::sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2]);
+    }
+    *len = L;
+    *scale = std::max(median(va), median(vb));
+    return field;
 }
 
 // The name of the first non-finite field of a successful result, or NULL when all are finite.
@@ -432,21 +496,33 @@ axyb_status axyb_solve(const axyb_pair *pairs, size_t m, const axyb_options *opt
         // this is the last guard that no success carries a non-finite field. The pair with the
         // largest length is the likeliest cause and is named.
         if (const char *field = nonfinite_field(*result, residuals, m)) {
-            std::size_t worst = 0;
-            double big = -1.0;
-            for (std::size_t i = 0; i < m; ++i)
-                for (int k = 0; k < 3; ++k) {
-                    const double v =
-                        std::fmax(std::fabs(pairs[i].A.t[k]), std::fabs(pairs[i].B.t[k]));
-                    if (v > big)
-                        big = v, worst = i;
-                }
+            double big;
+            const std::size_t worst = largest_pair(pairs, m, &big);
             char *sum = result->diag.summary;
             std::snprintf(sum, sizeof result->diag.summary,
                           "pair %zu: the %s solution has a non-finite %s (arithmetic overflow); "
                           "this pair holds the largest length (%.3g)",
                           worst, axyb_method_name(result->method), field, big);
             return set_error(err, AXYB_EINPUT, (int)worst, "%s", sum);
+        }
+        double len, scale;
+        if (const char *field = out_of_scale(*result, pairs, m, &len, &scale)) {
+            double big;
+            const std::size_t worst = largest_pair(pairs, m, &big);
+            const bool linear = result->method == AXYB_METHOD_ZHUANG ||
+                                result->method == AXYB_METHOD_SHAH ||
+                                result->method == AXYB_METHOD_LI;
+            char msg[512];
+            std::snprintf(msg, sizeof msg,
+                          "pair %zu: the %s solution has %s %.3g, over %g times the data's length "
+                          "scale %.3g; this pair holds the largest length (%.3g)%s",
+                          worst, axyb_method_name(result->method), field, len, kScaleCap, scale,
+                          big,
+                          linear ? ": linear methods have no outlier handling (ml and auto set "
+                                   "such a pair aside)"
+                                 : "");
+            std::snprintf(result->diag.summary, sizeof result->diag.summary, "%.255s", msg);
+            return set_error(err, AXYB_EINPUT, (int)worst, "%s", msg);
         }
         return clear_error(err);
     } catch (const std::bad_alloc &) {

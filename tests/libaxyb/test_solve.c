@@ -493,6 +493,88 @@ static void test_huge_lengths(void **state)
     }
 }
 
+/* Issue 10 item 1, noisy data: one huge translation among 30 noisy pairs. ml and auto set the pair
+ * aside, but their characteristic length was the RMS spread of all translations, whose sigma
+ * floors then grew with the outlier: sigma_pos 1.8e3 and a TOOL std of 343 mm at 1e12 where the
+ * clean solve gives 0.06 and 0.01. Now X, Y, sigma_pos and every std stay within a small factor
+ * of the clean solve. The linear methods cannot set it aside: their answer is refused as an
+ * input error naming the pair rather than returned with a TOOL of ~1e10 and summary "ok". */
+static void test_huge_length_noisy(void **state)
+{
+    (void)state;
+    rng g = {0x5eed0011u};
+    enum { M = 30 };
+    axyb_pair p[M], q[M];
+    axyb_residual res[M];
+    fill_random(&g, p, M);
+    for (size_t i = 0; i < M; ++i) { /* 0.1 mrad and 0.1 mm of noise on every A */
+        axyb_transform N = {{0}, {0, 0, 0}};
+        rng_rotation_angle(&g, 1e-4, N.R);
+        for (int k = 0; k < 3; ++k)
+            N.t[k] = 0.1 * rng_normal(&g);
+        axyb_transform_compose(&N, &p[i].A, &p[i].A);
+    }
+    const axyb_method refined[] = {AXYB_METHOD_ML, AXYB_METHOD_AUTO};
+    for (size_t k = 0; k < 2; ++k) {
+        axyb_options opt;
+        axyb_options_default(&opt);
+        opt.method = refined[k];
+        axyb_result c, r;
+        axyb_error err;
+        assert_int_equal(axyb_solve(p, M, &opt, &c, res, &err), AXYB_OK);
+        assert_true(c.sigma_pos > 0.03 && c.sigma_pos < 0.3);
+        const double vals[] = {1e8, 1e12, 1e30, 1e70};
+        for (size_t j = 0; j < sizeof vals / sizeof vals[0]; ++j) {
+            memcpy(q, p, sizeof p);
+            q[7].A.t[0] = vals[j];
+            if (axyb_solve(q, M, &opt, &r, res, &err) != AXYB_OK)
+                fail_msg("%s a_tx=%g: %s", axyb_method_name(refined[k]), vals[j], err.message);
+            assert_true(res[7].outlier != 0);
+            assert_true(tdist(r.X.t, c.X.t) < 0.1 && tdist(r.Y.t, c.Y.t) < 0.1);
+            if (!(r.sigma_pos < 2.0 * c.sigma_pos && r.sigma_pos > 0.5 * c.sigma_pos))
+                fail_msg("%s a_tx=%g: sigma_pos %g vs clean %g", axyb_method_name(refined[k]),
+                         vals[j], r.sigma_pos, c.sigma_pos);
+            assert_true(r.sigma_rot < 2.0 * c.sigma_rot && r.sigma_rot > 0.5 * c.sigma_rot);
+            assert_true(r.has_covariance);
+            for (int a = 0; a < 3; ++a) {
+                if (!(r.std_tool_pos[a] < 2.0 * c.std_tool_pos[a] &&
+                      r.std_base_pos[a] < 2.0 * c.std_base_pos[a]))
+                    fail_msg("%s a_tx=%g: std %g %g vs clean %g %g", axyb_method_name(refined[k]),
+                             vals[j], r.std_tool_pos[a], r.std_base_pos[a], c.std_tool_pos[a],
+                             c.std_base_pos[a]);
+                assert_true(r.std_tool_rot[a] < 2.0 * c.std_tool_rot[a]);
+                assert_true(r.std_base_rot[a] < 2.0 * c.std_base_rot[a]);
+            }
+            assert_true(r.rms_position < 2.0 * c.rms_position);
+        }
+    }
+    for (int k = 0; k < 3; ++k) {
+        axyb_options opt;
+        axyb_options_default(&opt);
+        opt.method = kLinear[k];
+        axyb_result r;
+        axyb_error err;
+        assert_int_equal(axyb_solve(p, M, &opt, &r, res, &err), AXYB_OK); /* clean: a success */
+        const double vals[] = {1e8, 1e12, 1e30, 1e70};
+        for (size_t j = 0; j < sizeof vals / sizeof vals[0]; ++j) {
+            memcpy(q, p, sizeof p);
+            q[7].A.t[0] = vals[j];
+            const axyb_status st = axyb_solve(q, M, &opt, &r, res, &err);
+            if (st == AXYB_EDEGENERATE)
+                continue; /* an honest failure */
+            if (st != AXYB_EINPUT)
+                fail_msg("%s a_tx=%g: %s, TOOL %g, rms %g, summary '%s'",
+                         axyb_method_name(kLinear[k]), vals[j], axyb_status_name(st), tnorm(r.X.t),
+                         r.rms_position, r.diag.summary);
+            assert_int_equal(err.index, 7);
+            if (strstr(err.message, "pair 7: the ") == NULL ||
+                strstr(err.message, "times the data's length scale") == NULL)
+                fail_msg("'%s'", err.message);
+            assert_null(strstr(r.diag.summary, "ok"));
+        }
+    }
+}
+
 static void test_residuals(void **state)
 {
     (void)state;
@@ -602,7 +684,7 @@ int main(void)
         cmocka_unit_test(test_puma_table1),     cmocka_unit_test(test_invalid_input),
         cmocka_unit_test(test_residuals),       cmocka_unit_test(test_options_and_names),
         cmocka_unit_test(test_x_near_pi_noisy), cmocka_unit_test(test_solve_residuals_match),
-        cmocka_unit_test(test_huge_lengths),
+        cmocka_unit_test(test_huge_lengths),    cmocka_unit_test(test_huge_length_noisy),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -127,7 +127,13 @@ typedef struct axyb_result {
  * in double precision for m pairs (L = (DBL_MAX / (2^64 m))^(1/4): ~4e71 at m = 30), or a nonzero
  * sigma below 1/L (its weight 1/sigma^2 would overflow); AXYB_EINVAL for option sigmas outside
  * {0} U [1/L, L]. A success never carries a non-finite field (X, Y, residuals, RMS, noise,
- * covariance, std). */
+ * covariance, std), nor an absurd one: when |X.t|, |Y.t|, rms_position or (refined) sigma_pos
+ * exceeds 1000 times the data's robust length scale S = max(median |A_i.t|, median |B_i.t|),
+ * the result is AXYB_EINPUT naming the pair with the largest translation coordinate (the
+ * likeliest cause; the linear methods zhuang, shah and li have no outlier handling, so one huge
+ * translation reaches their answer, while ml and auto set such a pair aside and succeed).
+ * Every length of a sound answer is of the order of S in any unit (|Y.t| <= |A.t| + |X.t| +
+ * |B.t|), so the rule refuses no real cell. */
 axyb_status axyb_solve(const axyb_pair *pairs, size_t m, const axyb_options *opt,
                        axyb_result *result, axyb_residual *residuals, axyb_error *err);
 
