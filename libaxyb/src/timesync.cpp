@@ -15,6 +15,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 
+#include "core.hpp"
 #include "internal.hpp"
 #include "se3.hpp"
 
@@ -1013,6 +1014,9 @@ axyb_status axyb_stream_check_tracker(const axyb_stream_pose *tracker, size_t nt
 {
     if (tracker == nullptr && nt > 0)
         return set_error(err, AXYB_EINVAL, -1, "axyb_stream_check_tracker: NULL samples");
+    // The pairs' length cap (check.cpp) for at most nt pairs: a sample beyond it would be refused
+    // as a pair later, where the pair index no longer names the caller's sample (and line).
+    const double limit = length_limit(nt);
     for (size_t i = 0; i < nt; ++i) {
         const axyb_stream_pose &p = tracker[i];
         if (i > 0 && p.utime <= tracker[i - 1].utime)
@@ -1033,6 +1037,12 @@ axyb_status axyb_stream_check_tracker(const axyb_stream_pose *tracker, size_t nt
                 return set_error(err, AXYB_EINPUT, (int)i,
                                  "tracker sample %zu: A translation is not finite (%g)", i,
                                  p.A.t[k]);
+        for (int k = 0; k < 3; ++k)
+            if (!(std::fabs(p.A.t[k]) <= limit))
+                return set_error(err, AXYB_EINPUT, (int)i,
+                                 "tracker sample %zu: A translation %c = %.3g is too large: "
+                                 "lengths beyond %.1e overflow the solvers' sums of squares",
+                                 i, "xyz"[k], p.A.t[k], limit);
         const double dev = rotation_deviation(p.A.R);
         if (!(dev <= tol))
             return set_error(err, AXYB_EINPUT, (int)i,

@@ -296,6 +296,55 @@ static void bad_streams(void **state)
     expect_named(argv4, 64, "--pair-spacing-ms '-3': expected auto or 0-10000 ms");
 }
 
+/* Issue 10 item 1 (audit G5): a 1e200 tracker translation was refused only as a pair of the
+ * solve, "st.csv + joints.csv: pair 44: A translation x = 1e+200 is too large", without the
+ * file line. Now the tracker check refuses it as its sample, at its line; and an input error of
+ * the solve naming a pair is given at the pair's tracker line. */
+static void huge_stream_sample(void **state)
+{
+    (void)state;
+    char *text = slurp(AXYB_EXAMPLES "/streams-tracker.csv");
+    /* Line 40 with a_tx (the second field) set to 1e200. */
+    char *p = text;
+    for (int ln = 1; ln < 40; ++ln)
+        p = strchr(p, '\n') + 1;
+    char *c1 = strchr(p, ','), *c2 = strchr(c1 + 1, ','), *nl = strchr(p, '\n');
+    char line[400];
+    snprintf(line, sizeof line, "%.*s,1e200%.*s", (int)(c1 - p), p, (int)(nl - c2), c2);
+    const char *bad = path_in("huge-tracker.csv");
+    tracker_with(bad, 40, line);
+    char *argv[] = {AXYB_SOLVE_BIN,
+                    "--model",
+                    "puma560",
+                    "--streams",
+                    (char *)bad,
+                    AXYB_EXAMPLES "/streams-joints.csv",
+                    NULL};
+    char want[600];
+    snprintf(want, sizeof want, "%s:40: tracker sample 34: A translation x = 1e+200 is too large",
+             bad);
+    expect_named(argv, 2, want);
+    /* 1e12 is within the cap: auto sets the pair aside; zhuang's answer is out of scale, an
+     * input error of the solve naming its pair, now at that pair's tracker line. */
+    snprintf(line, sizeof line, "%.*s,1e12%.*s", (int)(c1 - p), p, (int)(nl - c2), c2);
+    tracker_with(bad, 40, line);
+    char *argv2[] = {AXYB_SOLVE_BIN,
+                     "--model",
+                     "puma560",
+                     "--method",
+                     "zhuang",
+                     "--streams",
+                     (char *)bad,
+                     AXYB_EXAMPLES "/streams-joints.csv",
+                     NULL};
+    snprintf(want, sizeof want, "%s:40: pair ", bad);
+    expect_named(argv2, 2, want);
+    expect_named(argv2, 2, "times the data's length scale");
+    argv2[4] = "auto";
+    expect_named(argv2, 0, "tracker late by");
+    free(text);
+}
+
 /* Publishes simulated streams on real LCM while lcm-logger records them, converts the log with
  * axyb-log2csv and solves it with axyb-solve --streams. */
 static void recorded_log(void **state)
@@ -475,9 +524,8 @@ static int teardown(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(example_streams),
-        cmocka_unit_test(bad_streams),
-        cmocka_unit_test(recorded_log),
+        cmocka_unit_test(example_streams),    cmocka_unit_test(bad_streams),
+        cmocka_unit_test(huge_stream_sample), cmocka_unit_test(recorded_log),
         cmocka_unit_test(committed_log),
     };
     return cmocka_run_group_tests(tests, setup, teardown);

@@ -74,6 +74,41 @@ static int refit(void *items, size_t n, size_t size)
     return 0;
 }
 
+/* The tracker line of pair `index` of a failed solve, or 0 when it cannot be established. The
+ * solve stops at several stages, each with its own pairs; the pairs are formed again at the
+ * offset and spacing `out` holds (on the clocks' stamps it kept) and solved alone: only when that
+ * gives the same status for the same pair are they the failing solve's, and the line is its. */
+static int failed_pair_line(const axyb_robot_model *model, axyb_tracker_stream *ts,
+                            axyb_joint_stream *js, const axyb_stream_options *so,
+                            const axyb_stream_result *out, axyb_status st, int index)
+{
+    if (index < 0 || out->pairs == 0 || ts->count == 0)
+        return 0;
+    if ((out->tracker_clock.state == AXYB_CLOCK_FITTED &&
+         refit(ts->samples, ts->count, sizeof *ts->samples) != 0) ||
+        (out->joints_clock.state == AXYB_CLOCK_FITTED &&
+         refit(js->samples, js->count, sizeof *js->samples) != 0))
+        return 0;
+    axyb_pair *pairs = calloc(ts->count, sizeof *pairs);
+    size_t *src = calloc(ts->count, sizeof *src);
+    int line = 0;
+    axyb_stream_options o = *so;
+    o.pair_spacing_ms = out->spacing_ms;
+    size_t m = 0;
+    axyb_error err;
+    axyb_result r;
+    if (pairs != NULL && src != NULL &&
+        axyb_stream_pairs(model, ts->samples, ts->count, js->samples, js->count,
+                          out->tracker_late_ms, &o, pairs, src, ts->count, &m, NULL,
+                          &err) == AXYB_OK &&
+        (size_t)index < m && axyb_solve(pairs, m, &so->solve, &r, NULL, &err) == st &&
+        err.index == index)
+        line = ts->lines[src[index]];
+    free(pairs);
+    free(src);
+    return line;
+}
+
 int solve_streams(const char *tname, const char *tracker_text, size_t tlen, const char *jname,
                   const char *joints_text, size_t jlen, const axyb_robot_model *model,
                   const axyb_options *opt, double max_offset_ms, double pair_spacing_ms)
@@ -125,6 +160,14 @@ int solve_streams(const char *tname, const char *tracker_text, size_t tlen, cons
                                        res, ts.count, &err);
     if (st != AXYB_OK) {
         const int degenerate = st == AXYB_EDEGENERATE;
+        /* An input error naming a pair: at its tracker sample's line where it can be found. */
+        const int line =
+            st == AXYB_EINPUT ? failed_pair_line(model, &ts, &js, &so, &out, st, err.index) : 0;
+        if (line > 0) {
+            located(tname, line, err.message);
+            rc = S_INPUT;
+            goto done;
+        }
         fputs("axyb-solve: ", stderr);
         escape_fputs(tname, stderr);
         fputs(" + ", stderr);
