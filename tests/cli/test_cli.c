@@ -523,9 +523,9 @@ static void degenerate_example(void **state)
 
 /* puma-noisy.csv with the a_tx field of its k-th data row replaced by value; returns that row's
  * line number. */
-static int write_noisy_with(const cli_fixture *fx, int k, const char *value)
+static int write_with(const cli_fixture *fx, const char *src, int k, const char *value)
 {
-    char *text = slurp(EXAMPLES "puma-noisy.csv");
+    char *text = slurp(src);
     const size_t n = strlen(text);
     char *out = malloc(n + 64);
     assert_non_null(out);
@@ -556,6 +556,11 @@ static int write_noisy_with(const cli_fixture *fx, int k, const char *value)
     return hit;
 }
 
+static int write_noisy_with(const cli_fixture *fx, int k, const char *value)
+{
+    return write_with(fx, EXAMPLES "puma-noisy.csv", k, value);
+}
+
 static void huge_value(void **state)
 {
     cli_fixture *fx = *state;
@@ -584,6 +589,124 @@ static void huge_value(void **state)
     assert_true(json_is_true(get(root, "residuals.per_pair.4.outlier")));
     assert_true(json_is_number(get(root, "residuals.rms_position")));
     json_decref(root);
+    run_free(&r);
+}
+
+/* Issue 10 item 1 (audit G2): values the arithmetic carries but no cell has. ml/auto set the
+ * pair aside, but sigma_pos and every std grew with it (1.8e3 and 343 mm at 1e12, clean 0.06 and
+ * 0.011); the linear methods printed a TOOL of ~1e10 mm with summary "ok" and exit 0; the
+ * kinematic calibration printed TOOL ~1e8 mm at 1e30 with exit 0. */
+static double num_at(const json_t *root, const char *path)
+{
+    const json_t *v = get(root, path);
+    assert_true(json_is_number(v));
+    return json_number_value(v);
+}
+
+static void huge_value_scale(void **state)
+{
+    cli_fixture *fx = *state;
+    static const char *const std_keys[] = {
+        "std.tool_in_flange.translation.0", "std.tool_in_flange.translation.1",
+        "std.tool_in_flange.translation.2", "std.base_in_world.translation.0",
+        "std.base_in_world.translation.1",  "std.base_in_world.translation.2"};
+    run_result r = run_solve(fx, NULL, EXAMPLES "puma-noisy.csv", NULL);
+    expect_status(&r, 0);
+    json_t *clean = check_solution(fx, &r, 1e-3, 2.0);
+    run_free(&r);
+    static const char *const values[] = {"1e12", "1e30", "1e70"};
+    for (size_t v = 0; v < 3; ++v) {
+        const int line = write_noisy_with(fx, 4, values[v]);
+        static const char *const refined[] = {"auto", "ml"};
+        for (size_t k = 0; k < 2; ++k) {
+            r = run_solve(fx, NULL, "--method", refined[k], tmp_path(fx, "in.csv"), NULL);
+            expect_status(&r, 0);
+            json_t *root = check_solution(fx, &r, 1e-3, 2.0);
+            assert_true(json_is_true(get(root, "residuals.per_pair.4.outlier")));
+            const double sp = num_at(root, "noise.sigma_pos"),
+                         sp0 = num_at(clean, "noise.sigma_pos");
+            if (!(sp < 2.0 * sp0 && sp > 0.5 * sp0))
+                print_error("%s a_tx=%s: sigma_pos %g, clean %g\n", refined[k], values[v], sp, sp0);
+            assert_true(sp < 2.0 * sp0 && sp > 0.5 * sp0);
+            for (size_t j = 0; j < 6; ++j) {
+                const double sd = num_at(root, std_keys[j]), sd0 = num_at(clean, std_keys[j]);
+                if (!(sd < 2.0 * sd0))
+                    print_error("%s a_tx=%s: %s %g, clean %g\n", refined[k], values[v], std_keys[j],
+                                sd, sd0);
+                assert_true(sd < 2.0 * sd0);
+            }
+            json_decref(root);
+            run_free(&r);
+        }
+        /* The linear methods: an input error at the pair's line, nothing on stdout. */
+        char want[256];
+        snprintf(want, sizeof want, "%s:%d: pair 4: the ", tmp_path(fx, "in.csv"), line);
+        static const char *const linear[] = {"zhuang", "shah", "li"};
+        for (size_t k = 0; k < 3; ++k) {
+            r = run_solve(fx, NULL, "--method", linear[k], tmp_path(fx, "in.csv"), NULL);
+            if (r.status != 3) { /* degenerate would be honest too */
+                expect_status(&r, 2);
+                if (strstr(r.err, want) == NULL || strstr(r.err, "length scale") == NULL)
+                    print_error("%s a_tx=%s: stderr '%s', wanted '%s'\n", linear[k], values[v],
+                                r.err, want);
+                assert_non_null(strstr(r.err, want));
+                assert_non_null(strstr(r.err, "times the data's length scale"));
+                assert_string_equal(r.out, "");
+            }
+            run_free(&r);
+        }
+    }
+    json_decref(clean);
+
+    /* --kinematics: survives the pair (flagged; TOOL, BASE and the cross-validated error near
+     * the clean file's) or refuses it at its line; never exit 0 with absurd values. */
+    r = run_solve(fx, NULL, "--model", "puma560", "--kinematics", EXAMPLES "puma-kinematic.csv",
+                  NULL);
+    expect_status(&r, 0);
+    json_error_t jerr;
+    clean = json_loads(r.out, 0, &jerr);
+    assert_non_null(clean);
+    run_free(&r);
+    for (size_t v = 0; v < 3; ++v) {
+        const int line = write_with(fx, EXAMPLES "puma-kinematic.csv", 0, values[v]);
+        r = run_solve(fx, NULL, "--model", "puma560", "--kinematics", tmp_path(fx, "in.csv"), NULL);
+        if (r.status == 2) {
+            char want[256];
+            snprintf(want, sizeof want, "%s:%d: ", tmp_path(fx, "in.csv"), line);
+            assert_non_null(strstr(r.err, want));
+            run_free(&r);
+            continue;
+        }
+        expect_status(&r, 0);
+        json_t *root = json_loads(r.out, 0, &jerr);
+        assert_non_null(root);
+        assert_true(json_is_true(get(root, "residuals.per_pair.0.outlier")));
+        for (int k = 0; k < 3; ++k) {
+            char key[64];
+            snprintf(key, sizeof key, "tool_in_flange.translation.%d", k);
+            if (!(fabs(num_at(root, key) - num_at(clean, key)) < 0.1))
+                print_error("kinematics a_tx=%s: %s %g, clean %g\n", values[v], key,
+                            num_at(root, key), num_at(clean, key));
+            assert_true(fabs(num_at(root, key) - num_at(clean, key)) < 0.1);
+            snprintf(key, sizeof key, "base_in_world.translation.%d", k);
+            assert_true(fabs(num_at(root, key) - num_at(clean, key)) < 0.1);
+        }
+        const char *cv = "kinematics.cross_validation.position";
+        assert_true(num_at(root, cv) < 2.0 * num_at(clean, cv));
+        assert_true(num_at(root, "noise.sigma_pos") < 2.0 * num_at(clean, "noise.sigma_pos"));
+        assert_true(num_at(root, "residuals.rms_position") <
+                    2.0 * num_at(clean, "residuals.rms_position"));
+        json_decref(root);
+        run_free(&r);
+    }
+    json_decref(clean);
+
+    /* --method with --kinematics was silently ignored (the start is always auto): refused. */
+    r = run_solve(fx, NULL, "--method", "zhuang", "--model", "puma560", "--kinematics",
+                  EXAMPLES "puma-kinematic.csv", NULL);
+    expect_status(&r, 64);
+    assert_non_null(strstr(r.err, "--method and --kinematics do not go together"));
+    assert_string_equal(r.out, "");
     run_free(&r);
 }
 
@@ -734,10 +857,19 @@ static void input_caps(void **state)
                    (size_t)1 << 30, mp);
     expect_capped(&c, "<stdin>:1002: more than 1000 pose pairs (--max-pairs)", base + line_kib);
 
-    /* Blank lines count against the byte budget (2 KiB per allowed pair + 1 MiB). */
+    /* Blank lines count against the byte budget (2 KiB per allowed pair + 1 MiB), and the error
+     * names the line of the first byte beyond it (it named the line at the end of the chunk
+     * read, 4194236 here). After the header every byte is a blank line's newline. */
+    const size_t budget = 1000 * 2048 + ((size_t)1 << 20), hl = strlen(HDR);
+    char at[160];
     c = run_capped(fx, NULL, HDR, "\n\n\n\n", (size_t)1 << 30, mp);
-    expect_capped(&c, "input longer than 3096576 bytes (2 KiB per pair of --max-pairs)",
-                  base + line_kib);
+    snprintf(at, sizeof at, "<stdin>:%zu: input longer than 3096576 bytes", budget + 1 - hl + 1);
+    expect_capped(&c, at, base + line_kib);
+    /* Comment lines of 2 bytes: line 2 + (k - 1) / 2 holds byte k after the header. */
+    c = run_capped(fx, NULL, HDR, "#\n", (size_t)1 << 30, mp);
+    snprintf(at, sizeof at, "<stdin>:%zu: input longer than 3096576 bytes (2 KiB per pair",
+             2 + (budget + 1 - hl - 1) / 2);
+    expect_capped(&c, at, base + line_kib);
 
     /* A model file is capped too (4 MiB: the largest URDFs of real arms are a tenth of that). */
     const char *const md[] = {"--model", "/dev/zero", EXAMPLES "puma-joints.csv", NULL};
@@ -827,8 +959,8 @@ int main(int argc, char **argv)
         cmocka_unit_test(model_option),   cmocka_unit_test(exact_linear_methods),
         cmocka_unit_test(joint_angles),   cmocka_unit_test(stdin_input),
         cmocka_unit_test(noisy_example),  cmocka_unit_test(degenerate_example),
-        cmocka_unit_test(huge_value),     cmocka_unit_test(input_caps),
-        cmocka_unit_test(escaped_stderr),
+        cmocka_unit_test(huge_value),     cmocka_unit_test(huge_value_scale),
+        cmocka_unit_test(input_caps),     cmocka_unit_test(escaped_stderr),
     };
     const struct CMUnitTest refined[] = {
         cmocka_unit_test(refined_default),

@@ -47,6 +47,10 @@ static const char help_text[] =
     "                    and Y jointly by maximum likelihood, with covariance and standard\n"
     "                    deviations; a refinement that does not converge is an error (exit 1).\n"
     "                    auto is ml, but falls back to the best linear estimate instead.\n"
+    "                    ml and auto set outlier pairs aside; the linear methods cannot, so a\n"
+    "                    linear answer with |TOOL|, |BASE| or rms_position over 1000 times the\n"
+    "                    data's length scale (the median translation length of A or of B) is\n"
+    "                    refused: exit 2, FILE:LINE of the pair with the largest translation.\n"
     "  Robot model, for q1..qN columns (ignored, with a note, for b_ columns):\n" MODEL_ARGS_HELP
     "  --kinematics      with --model and q1..qN columns: calibrate the robot's geometry\n"
     "                    too (DH theta/d/a/alpha, Hayati's beta for parallel axes, or a\n"
@@ -56,7 +60,8 @@ static const char help_text[] =
     "                    estimate, std, status identified|fixed and the reason a fixed one is\n"
     "                    not identifiable, observability, condition and the 5-fold\n"
     "                    cross-validated error {position, orientation_deg} against held-out\n"
-    "                    measurements (their noise included). --sigma-*, --robust, --tol apply.\n"
+    "                    measurements (their noise included). --sigma-*, --robust, --tol apply;\n"
+    "                    --method does not (the start is always auto): giving it is an error.\n"
     "  --write-model OUT with --kinematics: also write the calibrated model to OUT, an INI\n"
     "                    model (OUT.ini, a DH model; beta_rad keys for Hayati's tilts) or a\n"
     "                    URDF (OUT.urdf: --model's URDF with the chain's joint origins and the\n"
@@ -151,6 +156,7 @@ static const char help_text[] =
     "  axyb-solve --method zhuang puma-exact.csv\n"
     "  axyb-solve puma-noisy.csv\n"
     "  axyb-solve --model puma560 puma-joints.csv\n"
+    "  axyb-solve --model puma560 --kinematics --write-model puma-cal.ini puma-kinematic.csv\n"
     "  axyb-solve --method li puma-exact.json\n"
     "  axyb-solve --model ur5e --streams streams-tracker.csv streams-joints.csv\n";
 
@@ -282,12 +288,15 @@ static int solve_read_file(const char *path, size_t max_pairs, char **out, size_
             cap *= 2;
         }
         size_t got = fread(buf + n, 1, cap - n, f);
-        if (solve_scan_feed(&sc, buf + n, got) != 0) {
+        /* The scanner sees only the bytes within the budget, so when the budget is crossed
+         * sc.line is the line of the first byte beyond it (not the end of this chunk). */
+        const int over = got > sc.max_bytes - n;
+        if (solve_scan_feed(&sc, buf + n, over ? sc.max_bytes - n : got) != 0) {
             rc = -1;
             break;
         }
         n += got;
-        if (n > sc.max_bytes) {
+        if (over) {
             solve_scan_fail(&sc,
                             max_pairs == 0 ? "input longer than %zu bytes"
                                            : "input longer than %zu bytes (2 KiB per pair of "
@@ -354,6 +363,7 @@ typedef struct solve_args {
     const char *file;
     const char *model;
     int kinematics;
+    int method_given;        /* --method was given */
     const char *write_model; /* --write-model OUT, or NULL */
     model_args margs;        /* --model and its options */
     axyb_options opt;
@@ -384,6 +394,7 @@ static int solve_parse_args(int argc, char **argv, solve_args *a)
     a->opt.method = AXYB_METHOD_AUTO;
     a->model = NULL;
     a->kinematics = 0;
+    a->method_given = 0;
     a->write_model = NULL;
     model_args_init(&a->margs);
     a->file = NULL;
@@ -400,6 +411,7 @@ static int solve_parse_args(int argc, char **argv, solve_args *a)
             axyb_error e;
             if (axyb_method_from_name(optarg, &a->opt.method, &e) != AXYB_OK)
                 return usage_error("--method '%s': expected auto, ml, zhuang, shah or li", optarg);
+            a->method_given = 1;
             break;
         }
         case 'K':
@@ -485,6 +497,11 @@ static int solve_parse_args(int argc, char **argv, solve_args *a)
         return usage_error("%s needs --model", "--streams");
     if (a->streams != NULL && a->kinematics)
         return usage_error("%s", "--streams and --kinematics do not go together");
+    /* The kinematic calibration always starts from auto (axyb_kinematics_solve): a --method
+     * would be silently ignored, so it is refused. */
+    if (a->method_given && a->kinematics)
+        return usage_error("%s", "--method and --kinematics do not go together (the kinematic "
+                                 "calibration always starts from auto)");
     if (a->write_model != NULL && !a->kinematics)
         return usage_error("%s needs --kinematics", "--write-model");
     if (optind != argc - 1)
