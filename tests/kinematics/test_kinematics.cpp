@@ -356,7 +356,11 @@ void test_against_reference(void **)
 
 // The covariance against Monte Carlo: 200 noisy trials of one robot and one set of
 // configurations (m = 30, Gaussian noise, sigmas estimated). The empirical standard deviation of
-// every identified parameter's error must match the mean predicted one within 20%.
+// every identified parameter's error must match the mean predicted one within 20%. Likewise the
+// 12x12 BASE/TOOL block that axyb_kin_to_result makes of the covariance (what axybd publishes and
+// guidance and drift use): the std_* of each BASE/TOOL rotation (log(R_est R_true^T), about the
+// flange resp. world axes) and translation error, and, for the off-diagonal terms too, the mean
+// squared Mahalanobis distance e^T C^-1 e of the 12-vector, which must be 12 within 20%.
 void test_monte_carlo_covariance(void **)
 {
     std::mt19937_64 rng(4);
@@ -379,6 +383,10 @@ void test_monte_carlo_covariance(void **)
     std::vector<double> sum(n, 0), sum2(n, 0), pred(n, 0);
     std::normal_distribution<double> nd(0.0, 1.0);
     const double sr = 0.01 * kDeg, sp = 0.05;
+    // BASE/TOOL in solve.h's order: TOOL rotation, TOOL translation (flange axes), BASE rotation,
+    // BASE translation (world axes).
+    double bt_sum[12] = {}, bt_sum2[12] = {}, bt_pred[12] = {}, maha = 0;
+    std::vector<double> cov((size_t)n * (size_t)n);
     for (int t = 0; t < TRIALS; ++t) {
         std::vector<axyb_kin_sample> s = base;
         for (auto &x : s) {
@@ -388,7 +396,40 @@ void test_monte_carlo_covariance(void **)
                 x.A.t[k] += sp * nd(rng);
         }
         axyb_kin_result r;
-        assert_int_equal(calibrate(c, s, o, &r), AXYB_OK);
+        assert_int_equal(calibrate(c, s, o, &r, nullptr, cov.data()), AXYB_OK);
+        axyb_result out;
+        axyb_kin_to_result(&r, cov.data(), &out);
+        assert_int_equal(out.has_covariance, 1);
+        axyb_transform tool;
+        axyb_transform_inverse(&out.X, &tool);
+        Eigen::Matrix<double, 12, 1> e12;
+        const axyb_transform *est[2] = {&tool, &out.Y}, *tru[2] = {&rt.tool, &rt.base};
+        const double *sd[4] = {out.std_tool_rot, out.std_tool_pos, out.std_base_rot,
+                               out.std_base_pos};
+        for (int b = 0; b < 2; ++b) {
+            double RT[9], D[9], w[3];
+            for (int i = 0; i < 3; ++i)
+                for (int j = 0; j < 3; ++j)
+                    RT[3 * i + j] = tru[b]->R[3 * j + i];
+            for (int i = 0; i < 3; ++i)
+                for (int j = 0; j < 3; ++j) {
+                    D[3 * i + j] = 0;
+                    for (int k = 0; k < 3; ++k)
+                        D[3 * i + j] += est[b]->R[3 * i + k] * RT[3 * k + j];
+                }
+            axyb_rotation_log(D, w);
+            for (int k = 0; k < 3; ++k) {
+                e12[6 * b + k] = w[k];
+                e12[6 * b + 3 + k] = est[b]->t[k] - tru[b]->t[k];
+            }
+        }
+        for (int k = 0; k < 12; ++k) {
+            bt_sum[k] += e12[k];
+            bt_sum2[k] += e12[k] * e12[k];
+            bt_pred[k] += sd[k / 3][k % 3] * sd[k / 3][k % 3];
+        }
+        const Eigen::Map<const Eigen::Matrix<double, 12, 12, Eigen::RowMajor>> C(out.covariance);
+        maha += e12.dot(C.ldlt().solve(e12)) / TRIALS;
         for (int k = 0; k < n; ++k) {
             if (!r.param[k].identified || r.param[k].group == AXYB_KIN_BASE ||
                 r.param[k].group == AXYB_KIN_TOOL)
@@ -413,6 +454,23 @@ void test_monte_carlo_covariance(void **)
                 "parameters %.3f..%.3f\n",
                 TRIALS, M, lo, hi);
     assert_true(lo > 0.8 && hi < 1.2);
+    static const char *const block[4] = {"TOOL rotation", "TOOL translation", "BASE rotation",
+                                         "BASE translation"};
+    double bt_lo = HUGE_VAL, bt_hi = 0;
+    for (int k = 0; k < 12; ++k) {
+        const double mean = bt_sum[k] / TRIALS;
+        const double emp = std::sqrt((bt_sum2[k] - TRIALS * mean * mean) / (TRIALS - 1));
+        const double ratio = emp / std::sqrt(bt_pred[k] / TRIALS);
+        std::printf("  %s %c: empirical std %.3g, predicted %.3g (%.3f)\n", block[k / 3],
+                    "xyz"[k % 3], emp, std::sqrt(bt_pred[k] / TRIALS), ratio);
+        bt_lo = std::fmin(bt_lo, ratio);
+        bt_hi = std::fmax(bt_hi, ratio);
+    }
+    std::printf("monte carlo: empirical/predicted std of BASE/TOOL (axyb_kin_to_result) "
+                "%.3f..%.3f, mean Mahalanobis^2 %.2f (12 expected)\n",
+                bt_lo, bt_hi, maha);
+    assert_true(bt_lo > 0.8 && bt_hi < 1.2);
+    assert_true(maha > 0.8 * 12 && maha < 1.2 * 12);
 }
 
 // A 0.05 deg tilt between the parallel axes 2 and 3 (Hayati's beta2): recovered with beta,
@@ -757,6 +815,9 @@ void test_errors(void **)
 }
 
 // The covariance output: count x count, zero rows for fixed parameters, its diagonal the stds.
+// The diagnostics against the reference: observability (O1) and condition against the SVD of the
+// reference's numeric Jacobian of the identified set, the cross-validation against a k-fold
+// refit by the reference's Gauss-Newton.
 void test_covariance_output(void **)
 {
     std::mt19937_64 rng(10);
@@ -767,6 +828,55 @@ void test_covariance_output(void **)
     std::vector<double> cov(37 * 37, -1.0);
     axyb_kin_result r;
     assert_int_equal(calibrate(c, s, o, &r, nullptr, cov.data()), AXYB_OK);
+
+    // kinematics.h's definition: the Jacobian at the start (nominal model, the start's BASE/TOOL),
+    // rows weighted by the sigmas of the identifiability test (none given: the start's, see
+    // start_state), each column scaled to unit norm; O1 = geometric mean of the singular values
+    // of the identified columns / sqrt(samples), condition = largest / smallest. They agree to
+    // ~1e-9 (central differences); a wrong weight ratio of 3 moves O1 by 4%, the condition by 6%.
+    const Ref id = ref_of(r, c, true);
+    const double wr = r.start.sigma_rot, wp = r.start.sigma_pos;
+    MatX J = num_jacobian(id, VecX::Zero(r.identified), s, wr, wp);
+    for (Eigen::Index k = 0; k < J.cols(); ++k)
+        J.col(k).normalize();
+    const VecX sv = Eigen::JacobiSVD<MatX>(J).singularValues();
+    const double o1 = std::exp(sv.array().log().mean()) / std::sqrt((double)s.size());
+    const double cond = sv[0] / sv[sv.size() - 1];
+    std::printf("observability %.6g (reference %.6g), condition %.6g (reference %.6g)\n",
+                r.observability, o1, r.condition, cond);
+    assert_true(std::fabs(r.observability / o1 - 1) < 1e-3);
+    assert_true(std::fabs(r.condition / cond - 1) < 1e-3);
+
+    // Cross-validation: sample i in fold i mod 5, each fold refitted on the others with the full
+    // fit's identified set and sigmas (plain least squares), the held-out distance and angle.
+    // The held-out error includes the held-out noise, the fit residual does not all of it.
+    assert_int_equal(r.folds, 5);
+    assert_int_equal(r.outliers, 0); // else the folds would exclude them too
+    double cvp = 0, cvr = 0;
+    for (int f = 0; f < 5; ++f) {
+        std::vector<axyb_kin_sample> train;
+        for (size_t i = 0; i < s.size(); ++i)
+            if ((int)(i % 5) != f)
+                train.push_back(s[i]);
+        const VecX x = gauss_newton(id, train, r.sigma_rot, r.sigma_pos, nullptr);
+        axyb_robot_model m;
+        axyb_transform b, t;
+        apply(id, x, &m, &b, &t);
+        for (size_t i = (size_t)f; i < s.size(); i += 5) {
+            const axyb_transform P = predict(m, b, t, s[i].q);
+            double d = 0;
+            for (int k = 0; k < 3; ++k)
+                d += (P.t[k] - s[i].A.t[k]) * (P.t[k] - s[i].A.t[k]);
+            cvp += std::sqrt(d) / (double)s.size();
+            cvr += axyb_rotation_angle_between(P.R, s[i].A.R) / (double)s.size();
+        }
+    }
+    std::printf("cross-validated %.6g mm, %.6g rad (reference %.6g mm, %.6g rad); fit rms %.6g "
+                "mm\n",
+                r.cv_position, r.cv_rotation, cvp, cvr, r.rms_position);
+    assert_true(std::fabs(r.cv_position / cvp - 1) < 1e-3);
+    assert_true(std::fabs(r.cv_rotation / cvr - 1) < 1e-3);
+    assert_true(r.cv_position > r.rms_position);
     for (int k = 0; k < 37; ++k) {
         const double d = cov[k * 37 + k];
         if (r.param[k].identified)
