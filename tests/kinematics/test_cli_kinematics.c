@@ -1,12 +1,15 @@
 /* axyb-solve --kinematics driven as a user drives it: the real binary spawned on the example
  * files (tools/solve/examples/puma-kinematic*.csv, written by make-examples.py from a robot with
  * known errors), exit codes, messages, and the JSON's "kinematics" object checked against the
- * generator's truth (puma-kinematic-truth.json), not against the library's own output. */
+ * generator's truth (puma-kinematic-truth.json), not against the library's own output; only its
+ * diagnostics are compared with the library's for the same file (the CLI passes them on). The
+ * URDF path end to end on poses generated here from a perturbed copy of ur5e_like.urdf. */
 #include <fcntl.h>
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -17,13 +20,15 @@
 #include <jansson.h>
 
 #include "test_spawn.h"
+#include "test_urdf_perturb.h"
 
 #include "axyb/formats.h"
 
 extern char **environ;
 
-#define EXAMPLES AXYB_SOURCE_DIR "/tools/solve/examples/"
-#define DEG      (M_PI / 180.0)
+#define EXAMPLES  AXYB_SOURCE_DIR "/tools/solve/examples/"
+#define UR5E_URDF AXYB_SOURCE_DIR "/tests/models/ur5e_like.urdf"
+#define DEG       (M_PI / 180.0)
 
 typedef struct run_result {
     int status;
@@ -50,12 +55,12 @@ static char *slurp(const char *path)
 /* Runs axyb-solve with the NULL-terminated arguments. */
 static run_result run(const char *first, ...)
 {
-    const char *argv[12] = {AXYB_SOLVE_BIN, first};
+    const char *argv[16] = {AXYB_SOLVE_BIN, first};
     int argc = 2;
     va_list ap;
     va_start(ap, first);
     const char *a;
-    while ((a = va_arg(ap, const char *)) != NULL && argc < 11)
+    while ((a = va_arg(ap, const char *)) != NULL && argc < 15)
         argv[argc++] = a;
     va_end(ap);
     argv[argc] = NULL;
@@ -323,6 +328,226 @@ static void test_write_model(void **state)
     run_free(&r);
 }
 
+/* The JSON's observability and condition are the library's for the same file: the file parsed
+ * and calibrated here with axyb-solve's defaults (the JSON prints 17 digits). */
+static void test_diagnostics_match_library(void **state)
+{
+    (void)state;
+    run_result r = run("--model", "puma560", "--kinematics", EXAMPLES "puma-kinematic.csv", NULL);
+    assert_int_equal(r.status, 0);
+    json_error_t je;
+    json_t *root = json_loads(r.out, 0, &je);
+    assert_non_null(root);
+    json_t *k = json_object_get(root, "kinematics");
+    assert_non_null(k);
+
+    axyb_robot_model m;
+    axyb_error e;
+    assert_int_equal(axyb_model_builtin("puma560", &m, &e), AXYB_OK);
+    axyb_options so;
+    axyb_options_default(&so);
+    char *text = slurp(EXAMPLES "puma-kinematic.csv");
+    axyb_pose_set set;
+    assert_int_equal(
+        axyb_poses_parse_flags(text, strlen(text), &m, so.tol, AXYB_POSES_POSITIONS, &set, &e),
+        AXYB_OK);
+    free(text);
+    axyb_kin_sample *s = calloc(set.count, sizeof *s);
+    assert_non_null(s);
+    for (size_t i = 0; i < set.count; ++i) {
+        memcpy(s[i].q, &set.q[i * AXYB_MAX_JOINTS], sizeof s[i].q);
+        s[i].A = set.pairs[i].A;
+        s[i].sigma_rot = set.pairs[i].sigma_rot;
+        s[i].sigma_pos = set.pairs[i].sigma_pos;
+    }
+    axyb_kin_options ko;
+    axyb_kin_options_default(&ko);
+    ko.tol = so.tol;
+    ko.robust = so.robust;
+    ko.max_iterations = so.max_iterations;
+    axyb_kin_result *kr = malloc(sizeof *kr);
+    assert_non_null(kr);
+    assert_int_equal(axyb_kinematics_solve(&m, s, set.count, &ko, kr, NULL, NULL, &e), AXYB_OK);
+    const double obs = num(k, "observability"), cond = num(k, "condition");
+    printf("observability %.17g (library %.17g), condition %.17g (library %.17g)\n", obs,
+           kr->observability, cond, kr->condition);
+    assert_true(fabs(obs - kr->observability) <= 1e-15 * kr->observability);
+    assert_true(fabs(cond - kr->condition) <= 1e-15 * kr->condition);
+    assert_true(fabs(num(json_object_get(k, "cross_validation"), "position") - kr->cv_position) <=
+                1e-15 * kr->cv_position);
+    free(kr);
+    free(s);
+    axyb_pose_set_free(&set);
+    json_decref(root);
+    run_free(&r);
+}
+
+/* xorshift64*, and normal deviates from it (Box-Muller): the same data on every platform. */
+static double uniform01(uint64_t *x)
+{
+    *x ^= *x >> 12;
+    *x ^= *x << 25;
+    *x ^= *x >> 27;
+    return (double)((*x * 2685821657736338717ull) >> 11) / 9007199254740992.0;
+}
+
+static double normal(uint64_t *x)
+{
+    const double u = uniform01(x), v = uniform01(x);
+    return sqrt(-2.0 * log(u > 0 ? u : 1e-300)) * cos(2.0 * M_PI * v);
+}
+
+static void tool_pose(const axyb_robot_model *m, const axyb_transform *base,
+                      const axyb_transform *tool, const double *q, axyb_transform *out)
+{
+    axyb_transform B, t;
+    axyb_error e;
+    assert_int_equal(axyb_fk(m, q, (size_t)m->joints, &B, &e), AXYB_OK);
+    axyb_transform_compose(base, &B, &t);
+    axyb_transform_compose(&t, tool, out);
+}
+
+static void pose_errors(const axyb_transform *a, const axyb_transform *b, double *pos, double *rot)
+{
+    double d = 0;
+    for (int k = 0; k < 3; ++k)
+        d += (a->t[k] - b->t[k]) * (a->t[k] - b->t[k]);
+    *pos = sqrt(d);
+    *rot = axyb_rotation_angle_between(a->R, b->R);
+}
+
+static void random_q(uint64_t *x, double q[6])
+{
+    for (int j = 0; j < 6; ++j)
+        q[j] = (2.0 * uniform01(x) - 1.0) * (j == 2 ? 2.8 : M_PI);
+}
+
+/* The URDF path end to end: poses of a robot whose joint origins are off ur5e_like.urdf's by up
+ * to 0.3 mm / 0.05 deg (a perturbed copy of the file, test_urdf_perturb.h), 0.01 mm noise;
+ * axyb-solve --model ur5e_like.urdf --base-link --tip-link --kinematics --write-model out.urdf.
+ * out.urdf loads as a model (and keeps the source's other elements), and with the JSON's
+ * BASE/TOOL predicts the true tool at 30 unseen configurations far better than the nominal URDF
+ * with axyb-solve's BASE/TOOL-only calibration. */
+static void test_urdf_write_model(void **state)
+{
+    (void)state;
+    char *src = slurp(UR5E_URDF);
+    char *pert = urdf_perturb(src, ur5e_like_shifts, UR5E_LIKE_SHIFTS);
+    assert_non_null(pert);
+    axyb_model_options mo;
+    axyb_model_options_default(&mo);
+    mo.base_link = "base_link";
+    mo.tip_link = "tool0";
+    axyb_robot_model nom, tru;
+    axyb_error e;
+    assert_int_equal(axyb_model_load(UR5E_URDF, src, strlen(src), &mo, &nom, &e), AXYB_OK);
+    assert_int_equal(axyb_model_load("true.urdf", pert, strlen(pert), &mo, &tru, &e), AXYB_OK);
+    free(pert);
+    assert_int_equal(nom.joints, 6);
+
+    /* The cell: BASE far from the tracker and turned, a 100 mm tool. */
+    axyb_transform base, tool;
+    const double wb[3] = {0.3, -0.2, 1.1}, wt[3] = {0.1, 0.2, -0.4};
+    axyb_transform_identity(&base);
+    axyb_transform_identity(&tool);
+    axyb_rotation_exp(wb, base.R);
+    axyb_rotation_exp(wt, tool.R);
+    base.t[0] = 1200;
+    base.t[1] = -300;
+    base.t[2] = 400;
+    tool.t[0] = 10;
+    tool.t[1] = -5;
+    tool.t[2] = 100;
+
+    char csv[128], out[128];
+    snprintf(csv, sizeof csv, "%s/ur5e.csv", dir);
+    snprintf(out, sizeof out, "%s/out.urdf", dir);
+    FILE *f = fopen(csv, "w");
+    assert_non_null(f);
+    fputs("a_tx,a_ty,a_tz,a_qw,a_qx,a_qy,a_qz,q1,q2,q3,q4,q5,q6\n", f);
+    uint64_t rng = 0x9e3779b97f4a7c15ull;
+    const double sp = 0.01, sr = 0.001 * DEG;
+    for (int i = 0; i < 60; ++i) {
+        double q[6];
+        random_q(&rng, q);
+        axyb_transform A;
+        tool_pose(&tru, &base, &tool, q, &A);
+        double w[3], E[9], R[9];
+        for (int k = 0; k < 3; ++k) {
+            w[k] = sr * normal(&rng);
+            A.t[k] += sp * normal(&rng);
+        }
+        axyb_rotation_exp(w, E);
+        for (int a = 0; a < 3; ++a)
+            for (int b = 0; b < 3; ++b)
+                R[3 * a + b] =
+                    E[3 * a] * A.R[b] + E[3 * a + 1] * A.R[3 + b] + E[3 * a + 2] * A.R[6 + b];
+        axyb_quat qa;
+        axyb_quat_from_matrix(R, &qa);
+        fprintf(f, "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g", A.t[0], A.t[1], A.t[2], qa.w, qa.x,
+                qa.y, qa.z);
+        for (int j = 0; j < 6; ++j)
+            fprintf(f, ",%.17g", q[j]);
+        fputc('\n', f);
+    }
+    fclose(f);
+
+    run_result r = run("--model", UR5E_URDF, "--base-link", "base_link", "--tip-link", "tool0",
+                       "--kinematics", "--write-model", out, csv, NULL);
+    assert_int_equal(r.status, 0);
+    json_error_t je;
+    json_t *root = json_loads(r.out, 0, &je);
+    assert_non_null(root);
+    json_t *k = json_object_get(root, "kinematics");
+    assert_string_equal(json_string_value(json_object_get(k, "convention")), "urdf");
+    assert_int_equal((int)num(k, "count"), 54);
+    const int identified = (int)num(k, "identified");
+    json_decref(root);
+    axyb_transform ktool, kbase, btool, bbase;
+    assert_int_equal(axyb_calibration_parse(r.out, strlen(r.out), &ktool, &kbase, &e), AXYB_OK);
+    run_free(&r);
+    r = run("--model", UR5E_URDF, "--base-link", "base_link", "--tip-link", "tool0", csv, NULL);
+    assert_int_equal(r.status, 0);
+    assert_int_equal(axyb_calibration_parse(r.out, strlen(r.out), &btool, &bbase, &e), AXYB_OK);
+    run_free(&r);
+
+    char *text = slurp(out);
+    /* The rest of the document is the source's (meshes, the other leaves, transmissions). */
+    assert_non_null(strstr(text, "package://ur_description/meshes/ur5e/visual/base.dae"));
+    assert_non_null(strstr(text, "<transmission name=\"shoulder_pan_trans\">"));
+    axyb_robot_model cal;
+    if (axyb_model_load(out, text, strlen(text), &mo, &cal, &e) != AXYB_OK)
+        fail_msg("%s:%d: %s", out, e.line, e.message);
+    free(text);
+    assert_int_equal(cal.convention, AXYB_CHAIN_URDF);
+    assert_int_equal(cal.joints, 6);
+
+    double cal_pos = 0, cal_rot = 0, nom_pos = 0;
+    for (int i = 0; i < 30; ++i) {
+        double q[6];
+        random_q(&rng, q);
+        axyb_transform T, Pc, Pn;
+        tool_pose(&tru, &base, &tool, q, &T);
+        tool_pose(&cal, &kbase, &ktool, q, &Pc);
+        tool_pose(&nom, &bbase, &btool, q, &Pn);
+        double ep, er, np, nr;
+        pose_errors(&Pc, &T, &ep, &er);
+        pose_errors(&Pn, &T, &np, &nr);
+        cal_pos = fmax(cal_pos, ep);
+        cal_rot = fmax(cal_rot, er);
+        nom_pos = fmax(nom_pos, np);
+    }
+    printf("URDF: %d of 54 identified; at 30 unseen configurations out.urdf + its BASE/TOOL max "
+           "%.4f mm %.5f deg, ur5e_like.urdf + BASE/TOOL only max %.4f mm\n",
+           identified, cal_pos, cal_rot / DEG, nom_pos);
+    assert_true(nom_pos > 0.3); /* the robot is really off its model */
+    assert_true(cal_pos < 0.05 && cal_rot < 0.005 * DEG);
+    assert_true(cal_pos < nom_pos / 20);
+    unlink(out);
+    unlink(csv);
+    free(src);
+}
+
 static int setup(void **state)
 {
     (void)state;
@@ -345,9 +570,13 @@ static int teardown(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_poses),       cmocka_unit_test(test_positions),
-        cmocka_unit_test(test_errors),      cmocka_unit_test(test_parse_positions),
+        cmocka_unit_test(test_poses),
+        cmocka_unit_test(test_positions),
+        cmocka_unit_test(test_errors),
+        cmocka_unit_test(test_parse_positions),
         cmocka_unit_test(test_write_model),
+        cmocka_unit_test(test_diagnostics_match_library),
+        cmocka_unit_test(test_urdf_write_model),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
