@@ -11,8 +11,10 @@
  *  - model.ini parses and, with the published BASE/TOOL, predicts the true robot's tool to
  *    < 0.1 mm at configurations the calibration never saw.
  * Scenario 1: kinematics = false keeps the BASE/TOOL-only path (same perturbed cell).
- * Scenario 2: a URDF robot (tests/models/ur5e_like.urdf, base_link..tool0, the sim on the same
- * URDF): model.urdf is written instead of model.ini, parses, and predicts the tool likewise.
+ * Scenario 2: a URDF robot (tests/models/ur5e_like.urdf, base_link..tool0; the sim on a copy
+ * whose joint origins are moved by up to 0.3 mm / 0.05 deg, test_urdf_perturb.h): model.urdf is
+ * written instead of model.ini, parses, and predicts the tool likewise, better than the nominal
+ * URDF with a BASE/TOOL-only solve.
  *
  * KIN_SCENARIO (set by CMake) picks the scenario; each has its own port. */
 #include <math.h>
@@ -33,6 +35,7 @@
 #include "simcell.h"
 #include "store.h"
 #include "syshelp.h"
+#include "test_urdf_perturb.h"
 
 #define DEG           (M_PI / 180.0)
 #define KIN_MIN_PAIRS 40
@@ -286,9 +289,17 @@ static void test_daemon_kinematics(void **state)
         char *u = read_text(URDF_PATH, &len);
         assert_non_null(u);
         assert_int_equal(axyb_model_load(URDF_PATH, u, len, &mo, &nom, &e), AXYB_OK);
+        /* The sim's robot: a copy of the URDF with its joint origins off (axybd has the source). */
+        char *pert = urdf_perturb(u, ur5e_like_shifts, UR5E_LIKE_SHIFTS);
         free(u);
-        tru = nom;
-        snprintf(model_path, sizeof model_path, "%s", URDF_PATH);
+        assert_non_null(pert);
+        snprintf(model_path, sizeof model_path, "%s/true-robot.urdf", dir);
+        FILE *f = fopen(model_path, "w");
+        assert_non_null(f);
+        fputs(pert, f);
+        fclose(f);
+        assert_int_equal(axyb_model_load(model_path, pert, strlen(pert), &mo, &tru, &e), AXYB_OK);
+        free(pert);
     } else {
         assert_int_equal(axyb_model_builtin("puma560", &nom, &e), AXYB_OK);
         assert_int_equal(nom.convention, AXYB_DH_STANDARD);
@@ -547,9 +558,9 @@ predict:
         "[%s] tool at %d unseen configurations: calibrated model + published BASE/TOOL max %.4f mm "
         "(mean %.4f); nominal model + BASE/TOOL only max %.4f mm\n",
         S->name, n_val, worst_cal, sum_cal / n_val, worst_nom);
+    assert_true(worst_nom > 0.3); /* the sim's robot is really off the model axybd has */
     assert_true(worst_cal < 0.1);
-    if (!S->urdf) /* the URDF cell's robot is its nominal model: nothing to be better than */
-        assert_true(worst_cal < worst_nom);
+    assert_true(worst_cal < worst_nom);
 }
 
 int main(void)
