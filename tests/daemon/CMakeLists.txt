@@ -38,11 +38,13 @@ target_include_directories(axybd_harness PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CM
 target_compile_definitions(axybd_harness PRIVATE AXYB_BINARY_DIR="${PROJECT_BINARY_DIR}")
 target_link_libraries(axybd_harness PUBLIC axyb axyb_lcmtypes axyb_auth PkgConfig::LCM ${CMOCKA_LIBRARY}
                       m)
-foreach(t restart notify invalid flood stall status commands)
+foreach(t restart notify invalid flood stall status status_enospc commands)
   axyb_add_test(NAME daemon_${t} SOURCES test_${t}.c LIBS axybd_harness axyb_formats
                 LABELS daemon TIMEOUT 90)
   add_dependencies(daemon_${t} axybd)
 endforeach()
+# Needs to mount a tmpfs (root): exits 77 where it cannot, reported as skipped.
+set_tests_properties(daemon_status_enospc PROPERTIES SKIP_RETURN_CODE 77)
 add_dependencies(daemon_commands axyb-command)
 
 # --check-config and the daemon's start-up refuse the same configs, with FILE:LINE.
@@ -53,6 +55,8 @@ add_dependencies(daemon_check_config axybd)
 axyb_add_test(NAME daemon_state_perm SOURCES test_state_perm.c LIBS axybd_harness axybd_core
               LABELS daemon TIMEOUT 60)
 add_dependencies(daemon_state_perm axybd)
+# Needs root (to drop axybd to nobody:nogroup): exits 77 without, reported as skipped.
+set_tests_properties(daemon_state_perm PROPERTIES SKIP_RETURN_CODE 77)
 
 axyb_add_test(NAME daemon_unit_security SOURCES test_unit_security.c LABELS daemon TIMEOUT 60)
 target_compile_definitions(daemon_unit_security PRIVATE AXYB_UNIT_BINDIR="${CMAKE_INSTALL_FULL_BINDIR}")

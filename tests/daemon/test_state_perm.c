@@ -82,10 +82,6 @@ static int file_contains(const char *path, const char *what)
 static void test_unreadable_state_stops_start(void **state)
 {
     (void)state;
-    struct passwd *pw = getpwnam("nobody");
-    struct group *gr = getgrnam("nogroup");
-    if (geteuid() != 0 || pw == NULL || gr == NULL)
-        skip(); /* needs root to drop to nobody:nogroup */
     h_init(&h, PORT, NULL);
     h_live = 1;
     assert_int_equal(chmod(h.dir, 0755), 0); /* mkdtemp's 0700 would stop nobody already */
@@ -137,6 +133,13 @@ static void test_unreadable_state_stops_start(void **state)
 
 int main(void)
 {
+    /* Dropping to nobody:nogroup needs root and both names: without them the program says why
+     * and exits 77, which CTest reports as skipped (SKIP_RETURN_CODE), not as passed. */
+    if (geteuid() != 0 || getpwnam("nobody") == NULL || getgrnam("nogroup") == NULL) {
+        printf("SKIPPED: needs root and the user nobody, group nogroup (axybd is dropped to "
+               "them)\n");
+        return 77;
+    }
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_teardown(test_unreadable_state_stops_start, stop_daemon),
     };

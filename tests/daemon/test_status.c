@@ -1,11 +1,8 @@
-/* Status that follows what is happening. (1) All input stops while a still window waits for the
+/* Status that follows what is happening: all input stops while a still window waits for the
  * tracker: the window is judged by the host clock (a pair here: its tracker samples suffice)
  * and the state becomes "waiting" within seconds; before, it stayed "station" and the window
- * was never judged. (2) The state directory fills up (a 256 KiB tmpfs, ENOSPC): "error" with
- * the cause in last_error; once space is back and a save succeeds, both clear; before,
- * last_error kept the ENOSPC text for good. Real axybd, real LCM on loopback. */
-#include <errno.h>
-#include <fcntl.h>
+ * was never judged. Real axybd, real LCM on loopback. The full state directory (ENOSPC) is
+ * test_status_enospc.c: it needs to mount a tmpfs, and skips (exit 77) where it cannot. */
 #include <setjmp.h>
 #include <signal.h>
 #include <stdarg.h>
@@ -14,7 +11,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/mount.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -26,7 +22,6 @@
 #include "harness.h"
 
 #define PORT_SILENCE 7955
-#define PORT_ENOSPC  7956
 
 /* The harness lives here so that the teardown stops axybd (and removes the directory) even
  * when an assertion ended the test early: an orphaned axybd would hold ctest's output pipe. */
@@ -105,75 +100,10 @@ static void test_silence_judges_window_and_waits(void **state)
     assert_true(WIFEXITED(stop) && WEXITSTATUS(stop) == 0);
 }
 
-static char mounted[192]; /* unmounted by the teardown even when an assertion failed */
-
-static int unmount_state(void **state)
-{
-    (void)state;
-    if (h_live && h.pid > 0)
-        h_stop(&h, SIGKILL); /* its files on the tmpfs would keep it busy */
-    if (mounted[0] != '\0' && umount(mounted) != 0)
-        print_message("could not unmount %s: %s\n", mounted, strerror(errno));
-    mounted[0] = '\0';
-    return stop_daemon(state);
-}
-
-static int fill(const char *path)
-{
-    int fd = open(path, O_WRONLY | O_CREAT | O_TRUNC, 0600);
-    if (fd < 0)
-        return -1;
-    static char block[4096];
-    while (write(fd, block, sizeof block) > 0) {
-    }
-    int full = errno == ENOSPC;
-    close(fd);
-    return full ? 0 : -1;
-}
-
-static void test_enospc_clears_after_recovery(void **state)
-{
-    (void)state;
-    h_init(&h, PORT_ENOSPC, NULL);
-    h_live = 1;
-    assert_int_equal(mkdir(h.state, 0750), 0);
-    if (mount("tmpfs", h.state, "tmpfs", 0, "size=256k,mode=0750") != 0) {
-        print_message("cannot mount a tmpfs (%s): skipped\n", strerror(errno));
-        skip();
-    }
-    snprintf(mounted, sizeof mounted, "%s", h.state);
-    char filler[256];
-    snprintf(filler, sizeof filler, "%s/filler", h.state);
-    assert_int_equal(fill(filler), 0);
-
-    h_spawn(&h, NULL);
-    assert_int_equal(h_wait_status(&h, 5000), 0);
-    h_station(&h, 0, 0.6, 0.3, 200);
-    assert_int_equal(h_wait_pairs(&h, 1, 5000), 0);
-    assert_int_equal(h_wait_status(&h, 2000), 0);
-    print_message("disk full: state %s, last_error '%s'\n", h.status->state, h.status->last_error);
-    assert_string_equal(h.status->state, "error");
-    assert_non_null(strstr(h.status->last_error, "No space left on device"));
-
-    assert_int_equal(unlink(filler), 0); /* space is back */
-    h_station(&h, 1, 0.6, 0.3, 200);
-    assert_int_equal(h_wait_pairs(&h, 2, 5000), 0);
-    assert_int_equal(h_wait_status(&h, 2000), 0);
-    print_message("space back: state %s, last_error '%s'\n", h.status->state, h.status->last_error);
-    assert_string_not_equal(h.status->state, "error");
-    assert_null(strstr(h.status->last_error, "No space"));
-    int stop = h_stop(&h, SIGTERM);
-    assert_true(WIFEXITED(stop) && WEXITSTATUS(stop) == 0);
-    char path[256];
-    snprintf(path, sizeof path, "%s/pairs.json", h.state);
-    assert_int_equal(access(path, R_OK), 0);
-}
-
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_teardown(test_silence_judges_window_and_waits, stop_daemon),
-        cmocka_unit_test_teardown(test_enospc_clears_after_recovery, unmount_state),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
