@@ -10,18 +10,30 @@
 
 #include "sample.h"
 
-/* A sample may lead the host clock by this much more than its stream's previous one. */
+/* A sample ahead of the host clock by more than this may lead it by this much more than its
+ * stream's baseline lead does. */
 #define SOURCE_LEAD_TOL_US 50000
-/* Interleaved samples in a row, none from the accepted publisher, before the other is accepted. */
+/* How fast the baseline lead follows the accepted samples' (source.c follow_lead): up by 1 ms
+ * per s of host time (ten times the drift of a poor crystal; a lead raised faster than this is
+ * caught once it is TOL ahead), down by 10 ms per s; a gap between two samples counts as
+ * SOURCE_LEAD_STEP_US at most. */
+#define SOURCE_LEAD_RISE_PPM 1000
+#define SOURCE_LEAD_FALL_PPM 10000
+#define SOURCE_LEAD_STEP_US  100000
+/* Interleaved samples in a row, none from the accepted publisher, before the other is
+ * accepted ... */
 #define SOURCE_RESYNC_SAMPLES 100
+/* ... and the host time without an accepted sample that this takes as well. */
+#define SOURCE_RESYNC_SILENCE_US 1000000
 
 /* The accepted publisher of one stream; all zero = none heard yet. */
 typedef struct source {
     int known;
     char id_a[SAMPLE_ID_LEN], id_b[SAMPLE_ID_LEN]; /* tracker_id and target_id / robot_id */
-    int64_t frame;                                 /* its last tracker frame counter, -1 = none */
-    int64_t lead;                                  /* utime - host clock of its last sample */
-    uint64_t foreign_run;                          /* interleaved samples since its last one */
+    int64_t frame;        /* its last tracker frame counter; -1: its samples carry none */
+    int64_t lead;         /* baseline of utime - host clock (source.c follow_lead) */
+    int64_t heard_us;     /* host clock of its last accepted sample */
+    uint64_t foreign_run; /* interleaved samples since its last one */
 } source;
 
 typedef enum source_verdict {
