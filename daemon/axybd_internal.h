@@ -74,6 +74,7 @@ typedef struct axybd {
     int n_seen;
     int64_t started_real; /* commands stamped before this start are replays across a restart */
     uint64_t logged_interleaved;   /* interleaved samples at the last log line about them */
+    uint64_t logged_stale;         /* samples dropped by max_age at the last line about them */
     uint64_t logged_auth;          /* unauthenticated inputs at the last log line about them */
     int64_t dropped_samples_extra; /* samples dropped outside the station (none so far) */
 

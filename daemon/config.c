@@ -299,7 +299,7 @@ static void handle_key(parser *p, const char *s, const char *k, const char *v)
     } else if (strcmp(s, "robot") == 0) {
         if (strcmp(k, "model") == 0) {
             if (parse_string(p, k, v, c->robot_model, sizeof c->robot_model, 0) == 0)
-                p->model_line = p->line;
+                p->model_line = c->robot_model_line = p->line;
         } else if (strcmp(k, "model_file") == 0) {
             if (parse_string(p, k, v, c->robot_model_file, sizeof c->robot_model_file, 0) == 0)
                 p->model_file_line = c->robot_model_file_line = p->line;
@@ -330,6 +330,8 @@ static void handle_key(parser *p, const char *s, const char *k, const char *v)
             parse_double(p, k, v, 0.0, 10.0, &c->max_latency);
         else if (strcmp(k, "max_future") == 0)
             parse_double(p, k, v, 0.0, 3600.0, &c->max_future);
+        else if (strcmp(k, "max_age") == 0)
+            parse_double(p, k, v, 0.0, 3600.0, &c->max_age);
         else if (strcmp(k, "auto_detect") == 0)
             parse_bool(p, k, v, &c->auto_detect);
         else if (strcmp(k, "mode") == 0) {
@@ -368,8 +370,8 @@ static void handle_key(parser *p, const char *s, const char *k, const char *v)
             if (axyb_method_from_name(v, &m, &e) != AXYB_OK)
                 error_add(p->errs, p->line, "method: '%s' is not one of auto, ml, zhuang, shah, li",
                           v);
-            else
-                parse_string(p, k, v, c->method, sizeof c->method, 0);
+            else if (parse_string(p, k, v, c->method, sizeof c->method, 0) == 0)
+                c->method_line = p->line;
         } else if (strcmp(k, "min_pairs") == 0) {
             parse_int(p, k, v, 3, 100000, &c->min_pairs);
         } else if (strcmp(k, "max_pairs") == 0) {
@@ -382,6 +384,7 @@ static void handle_key(parser *p, const char *s, const char *k, const char *v)
             parse_bool(p, k, v, &c->robust);
         } else if (strcmp(k, "kinematics") == 0) {
             parse_bool(p, k, v, &c->kinematics);
+            c->kinematics_line = p->line;
         } else if (strcmp(k, "kinematics_min_pairs") == 0) {
             /* At least 10: a 6-joint DH robot has ~30 identifiable parameters besides BASE/TOOL,
              * 6 residuals a pair; fewer pairs than that cannot determine them. */
@@ -560,6 +563,7 @@ void config_default(config *cfg)
     cfg->max_dropout = 0.3;
     cfg->max_latency = 0.5;
     cfg->max_future = 1.0;
+    cfg->max_age = 5.0;
     cfg->auto_detect = 1;
     cfg->station_mode = CONFIG_MODE_STATIONS;
     cfg->cont_window_s = 60.0;
@@ -644,6 +648,17 @@ int config_parse(const char *text, size_t len, config *cfg, config_errors *errs)
     }
     qsort(errs->items, (size_t)errs->count, sizeof errs->items[0], cmp_error);
     return errs->count > 0 ? -1 : 0;
+}
+
+int config_lcm_replayed(const config *cfg)
+{
+    const char *url = cfg->lcm_url[0] ? cfg->lcm_url : getenv("LCM_DEFAULT_URL");
+    return url != NULL && strncmp(url, "file://", 7) == 0;
+}
+
+double config_max_age(const config *cfg)
+{
+    return config_lcm_replayed(cfg) ? 0.0 : cfg->max_age;
 }
 
 void config_model_options(const config *cfg, axyb_model_options *out)

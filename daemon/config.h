@@ -69,6 +69,7 @@ typedef struct config {
     config_input joints;
 
     char robot_model[32]; /* built-in name, used when robot_model_file is empty */
+    int robot_model_line;
     char robot_model_file[CONFIG_STR];
     int robot_model_file_line;
     /* The model options every tool takes (axyb_model_options): a URDF's chain, the data's unit. */
@@ -89,17 +90,20 @@ typedef struct config {
     double max_dropout;     /* max fraction of tracker samples not visible in the window */
     double max_latency;     /* s to wait for the later stream before judging a window */
     double max_future;      /* s a sample timestamp may lead the host clock */
+    double max_age;         /* s it may lag it (0 = any); see config_max_age */
     int auto_detect;        /* 1: stations detected automatically; 0: capture by command only */
     int station_mode;       /* CONFIG_MODE_*: stations, continuous motion (issue 13), or both */
 
     /* [solve] */
     char method[16]; /* axyb_method_name: auto, ml, zhuang, shah, li */
+    int method_line;
     int min_pairs;
     int max_pairs;
     double sigma_rot_deg; /* 0 = estimate from the data */
     double sigma_pos;
     int robust;
-    int kinematics;           /* calibrate the robot's geometry too (axyb/kinematics.h) */
+    int kinematics; /* calibrate the robot's geometry too (axyb/kinematics.h) */
+    int kinematics_line;
     int kinematics_min_pairs; /* ... from this many (non-excluded) pairs on */
     int kinematics_min_pairs_line;
 
@@ -152,6 +156,12 @@ int config_parse(const char *text, size_t len, config *cfg, config_errors *errs)
  * directory likewise) and checks the state directory (config_check_state_dir; not when
  * $STATE_DIRECTORY is set, which replaces it). */
 int config_load(const char *path, config *cfg, config_errors *errs);
+/* 1 when the LCM inputs are a log: [lcm] url, or $LCM_DEFAULT_URL when it is unset, is
+ * file:// (lcm-logplayer's files, axyb-replay). */
+int config_lcm_replayed(const config *cfg);
+/* [station] max_age as the inputs are judged by it: 0 (any age) for a replay, whose stamps are
+ * in the past by design. */
+double config_max_age(const config *cfg);
 /* The [robot] model options (base_link, tip_link, length_unit); the strings point into cfg. */
 void config_model_options(const config *cfg, axyb_model_options *out);
 

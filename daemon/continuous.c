@@ -33,7 +33,8 @@ struct continuous {
 
     ring tracker, joints;
     int64_t max_future_us;
-    source tsrc, jsrc; /* the accepted publishers (source.h) */
+    int64_t max_age_us; /* 0 = any ([station] max_age; not for a replay) */
+    source tsrc, jsrc;  /* the accepted publishers (source.h) */
     continuous_stats st;
     span spans[CONTINUOUS_SPANS]; /* sorted, disjoint, CONTINUOUS_SPAN_JOIN_US apart */
     size_t n_spans;
@@ -193,6 +194,13 @@ static int admit(continuous *c, int tracker, const char *id_a, const char *id_b,
         c->st.dropped_future++;
         return -1;
     }
+    if (c->max_age_us > 0 && utime < now_us - c->max_age_us) { /* a recording sent again */
+        c->st.dropped_stale++;
+        snprintf(c->st.last_stale, sizeof c->st.last_stale,
+                 "%s sample stamped %.1f s before the host clock (max_age %g s)",
+                 tracker ? "tracker" : "joint", (now_us - utime) / 1e6, c->max_age_us / 1e6);
+        return -1;
+    }
     char why[140];
     switch (source_admit(tracker ? &c->tsrc : &c->jsrc, id_a, id_b, frame, utime, r->last_utime,
                          now_us, why, sizeof why)) {
@@ -341,6 +349,7 @@ static void settings_from(continuous *c, const config *cfg)
     c->opt.solve.sigma_pos = cfg->sigma_pos;
     c->opt.solve.robust = cfg->robust;
     c->max_future_us = (int64_t)(cfg->max_future * 1e6);
+    c->max_age_us = (int64_t)(config_max_age(cfg) * 1e6);
 }
 
 static size_t capacity(const config *cfg)
@@ -571,7 +580,8 @@ char *continuous_json(const continuous *c)
 
 uint64_t continuous_dropped(const continuous *c)
 {
-    return c->st.dropped_future + c->st.dropped_repeats + c->st.dropped_joints;
+    return c->st.dropped_future + c->st.dropped_stale + c->st.dropped_repeats +
+           c->st.dropped_joints;
 }
 
 void continuous_get_stats(const continuous *c, continuous_stats *out)

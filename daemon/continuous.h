@@ -69,6 +69,8 @@ typedef struct continuous_stats {
     uint64_t interleaved_tracker, interleaved_joints; /* samples of another publisher */
     uint64_t source_switches;   /* another publisher accepted after the first fell silent */
     uint64_t dropped_future;    /* utime more than [station] max_future ahead of the host clock */
+    uint64_t dropped_stale;     /* ... or more than [station] max_age behind it */
+    char last_stale[160];       /* the stream and the sample's age */
     uint64_t dropped_repeats;   /* the accepted tracker's last frame again */
     uint64_t dropped_joints;    /* a joint count other than the model's */
     char last_interleaved[160]; /* the stream, the reason, the figures */
@@ -107,8 +109,8 @@ const continuous_result *continuous_good(const continuous *c);
 /* calibration.json of the last successful solve with "time_offset" (malloc'd), NULL when there
  * is none. */
 char *continuous_json(const continuous *c);
-/* Samples dropped (not interleaved): too far in the future, repeats, a joint count other than
- * the model's (both streams). */
+/* Samples dropped (not interleaved): too far in the future or past, repeats, a joint count other
+ * than the model's (both streams). */
 uint64_t continuous_dropped(const continuous *c);
 void continuous_get_stats(const continuous *c, continuous_stats *out);
 /* Samples in the window now, per stream, and the capacity of each ring. */

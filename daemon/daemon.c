@@ -61,6 +61,7 @@ void daemon_station_params(const config *c, station_params *p)
     p->max_dropout = c->max_dropout;
     p->max_latency_s = c->max_latency;
     p->max_future_s = c->max_future;
+    p->max_age_s = config_max_age(c);
     p->auto_detect = c->auto_detect;
 }
 
@@ -522,7 +523,11 @@ int daemon_run(const char *config_path)
         goto out;
     }
     if (policy_configure(d->pol, &d->cfg, err, sizeof err) != 0) {
-        daemon_log("%s: %s", config_path, err);
+        int line = policy_error_line(&d->cfg, err);
+        if (line > 0)
+            daemon_log("%s:%d: %s", config_path, line, err);
+        else
+            daemon_log("%s: %s", config_path, err);
         rc = 2;
         goto out;
     }

@@ -7,6 +7,7 @@
 #include "config.h"
 #include "daemon.h"
 #include "driver.h"
+#include "guidance.h"
 #include "policy.h"
 
 static void usage(FILE *f)
@@ -66,15 +67,28 @@ static int check_config(const char *path)
             printf("%s: more errors not shown\n", path);
         return 2;
     }
-    /* The rest of what the daemon checks at start before it opens anything. */
+    /* The rest of what the daemon checks at start (daemon_run) before it opens anything. */
     char err[512];
     policy *pol = policy_create();
     if (pol == NULL || policy_configure(pol, &cfg, err, sizeof err) != 0) {
-        printf("%s: %s\n", path, pol ? err : "out of memory");
+        int line = pol ? policy_error_line(&cfg, err) : 0;
+        if (line > 0)
+            printf("%s:%d: %s\n", path, line, err);
+        else
+            printf("%s: %s\n", path, pol ? err : "out of memory");
         policy_destroy(pol);
         return 2;
     }
     policy_destroy(pol);
+    /* [guidance]: the candidates file is read and checked against the model here (its errors
+     * name it and its line). */
+    guidance *gd = guidance_create();
+    if (gd == NULL || guidance_configure(gd, &cfg, err, sizeof err) != 0) {
+        printf("%s: %s\n", path, gd ? err : "out of memory");
+        guidance_destroy(gd);
+        return 2;
+    }
+    guidance_destroy(gd);
     const char *env = getenv("STATE_DIRECTORY");
     if (env != NULL && env[0] != '\0') {
         char dir[4096];

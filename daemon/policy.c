@@ -71,6 +71,17 @@ void policy_destroy(policy *p)
     free(p);
 }
 
+int policy_error_line(const config *cfg, const char *err)
+{
+    if (strncmp(err, "[solve] method", 14) == 0)
+        return cfg->method_line;
+    if (strncmp(err, "[solve] kinematics", 18) == 0)
+        return cfg->kinematics_line;
+    if (strncmp(err, "[robot]", 7) == 0)
+        return cfg->robot_model_file[0] ? cfg->robot_model_file_line : cfg->robot_model_line;
+    return 0;
+}
+
 int policy_configure(policy *p, const config *cfg, char *err, size_t err_len)
 {
     axyb_error e;

@@ -27,6 +27,9 @@ policy *policy_create(void);
 void policy_destroy(policy *p);
 /* Method, noise, robust flag, min_pairs and the robot model (B_i = FK(q_i)). 0 or -1. */
 int policy_configure(policy *p, const config *cfg, char *err, size_t err_len);
+/* The config line an error of policy_configure is about (the key its "[section] key" names), 0
+ * when the key was not written (a default). */
+int policy_error_line(const config *cfg, const char *err);
 
 /* Checks and, when determined, solves the store's pairs. msg: one log line. */
 policy_outcome policy_run(policy *p, const store *st, char *msg, size_t msg_len);

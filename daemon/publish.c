@@ -289,8 +289,10 @@ void publish_status(axybd *d, int64_t now)
     /* In mode continuous the station sees no samples: the window's admission counts instead (in
      * mode both the two judge the same samples by the same rules: the station's figures). */
     uint64_t il_t = ss.interleaved_tracker, il_j = ss.interleaved_joints;
-    uint64_t dropped = ss.dropped_future + ss.dropped_joints + ss.dropped_repeats;
-    const char *il_last = ss.last_interleaved;
+    uint64_t dropped =
+        ss.dropped_future + ss.dropped_stale + ss.dropped_joints + ss.dropped_repeats;
+    uint64_t stale = ss.dropped_stale;
+    const char *il_last = ss.last_interleaved, *stale_last = ss.last_stale;
     continuous_stats cs;
     if (d->cont && d->cfg.station_mode == CONFIG_MODE_CONTINUOUS) {
         continuous_get_stats(d->cont, &cs);
@@ -298,6 +300,8 @@ void publish_status(axybd *d, int64_t now)
         il_j = cs.interleaved_joints;
         dropped = continuous_dropped(d->cont);
         il_last = cs.last_interleaved;
+        stale = cs.dropped_stale;
+        stale_last = cs.last_stale;
     }
     uint64_t interleaved = il_t + il_j;
     m.dropped_samples = (int64_t)(interleaved + dropped) + d->dropped_samples_extra;
@@ -322,6 +326,15 @@ void publish_status(axybd *d, int64_t now)
                  (unsigned long long)il_j, il_last);
         daemon_log("%s", d->last_error);
         d->logged_interleaved = interleaved;
+    }
+    /* Samples older than max_age (a recording sent again): likewise. */
+    if (stale != d->logged_stale) {
+        snprintf(d->last_error, sizeof d->last_error,
+                 "stale input: %llu samples stamped more than [station] max_age behind the host "
+                 "clock dropped (a replayed recording?); last: %s",
+                 (unsigned long long)stale, stale_last);
+        daemon_log("%s", d->last_error);
+        d->logged_stale = stale;
     }
     m.driver_errors = (int64_t)ic.driver_errors;
     m.oversize_messages = (int64_t)(ic.oversize + d->oversize_commands);

@@ -129,7 +129,7 @@ int station_params_equal(const station_params *a, const station_params *b)
            a->spread_pos == b->spread_pos && a->spread_rot_rad == b->spread_rot_rad &&
            a->min_samples == b->min_samples && a->max_dropout == b->max_dropout &&
            a->max_latency_s == b->max_latency_s && a->max_future_s == b->max_future_s &&
-           a->auto_detect == b->auto_detect;
+           a->max_age_s == b->max_age_s && a->auto_detect == b->auto_detect;
 }
 
 void station_destroy(station *s)
@@ -589,12 +589,28 @@ static int admit(station *s, source *src, int tracker, const char *id_a, const c
     return -1;
 }
 
-int station_add_joints(station *s, const joint_sample *j, int64_t now_us)
+/* -1 (counted) when utime is further from the host clock than max_future / max_age allow. */
+static int out_of_time(station *s, int tracker, int64_t utime, int64_t now_us)
 {
-    if (j->utime > now_us + us(s->prm.max_future_s)) {
+    if (utime > now_us + us(s->prm.max_future_s)) {
         s->st.dropped_future++;
         return -1;
     }
+    /* A recorded sample sent again (signed or not) is this old; a live one never is. */
+    if (s->prm.max_age_s > 0 && utime < now_us - us(s->prm.max_age_s)) {
+        s->st.dropped_stale++;
+        snprintf(s->st.last_stale, sizeof s->st.last_stale,
+                 "%s sample stamped %.1f s before the host clock (max_age %g s)",
+                 tracker ? "tracker" : "joint", (now_us - utime) / 1e6, s->prm.max_age_s);
+        return -1;
+    }
+    return 0;
+}
+
+int station_add_joints(station *s, const joint_sample *j, int64_t now_us)
+{
+    if (out_of_time(s, 0, j->utime, now_us) != 0)
+        return -1;
     if (j->num_joints < 1 || j->num_joints > SAMPLE_MAX_JOINTS ||
         (s->num_joints != 0 && j->num_joints != s->num_joints)) {
         s->st.dropped_joints++;
@@ -637,10 +653,8 @@ int station_add_joints(station *s, const joint_sample *j, int64_t now_us)
 
 int station_add_tracker(station *s, const tracker_sample *t, int64_t now_us)
 {
-    if (t->utime > now_us + us(s->prm.max_future_s)) {
-        s->st.dropped_future++;
+    if (out_of_time(s, 1, t->utime, now_us) != 0)
         return -1;
-    }
     if (admit(s, &s->tsrc, 1, t->tracker_id, t->target_id, t->frame, t->utime, now_us) != 0)
         return -1;
     trec *r;

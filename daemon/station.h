@@ -18,16 +18,22 @@
  * its samples were lost: GAPS); a station in progress when the joint stream's publisher
  * changes is rejected (interleaved).
  *
- * Within one stream, a sample that leads the host clock by more than max_future_s is dropped and
- * counted. Each stream has one accepted publisher (the first one heard): a sample from another
- * (other ids; a utime or tracker frame counter that does not increase; a sample ahead of the host
- * clock by more than STATION_LEAD_TOL_US beyond the stream's own lead; not the tracker's last
- * frame again with its utime, a repeat that is only dropped) is "interleaved": it is
- * not used, it is counted, and no pair is formed from a window that had one (by its utime, or by
- * the stream's time when it came). So a second publisher can never silence the first by its
- * timestamps, nor have its poses mixed into a pair. When the accepted publisher has been silent
- * for STATION_RESYNC_SAMPLES interleaved samples in a row, the other one is accepted instead (a
- * restarted bridge, a clock step): the samples it overtook are forgotten. */
+ * Within one stream, a sample that leads the host clock by more than max_future_s, or lags it by
+ * more than max_age_s (when not 0), is dropped and counted. Each stream has one accepted
+ * publisher (the first one heard): a sample from another (other ids; no frame counter on a
+ * stream whose tracker counts frames, or one on a stream without; a utime or tracker frame
+ * counter that does not increase; a sample ahead of the host clock by more than
+ * STATION_LEAD_TOL_US beyond the stream's baseline lead, a baseline that follows the accepted
+ * samples' lead by 1 ms per second up and 10 ms per second down; not the tracker's last frame
+ * again with its utime, a repeat that is only dropped) is "interleaved": it is not used, it is
+ * counted, and no pair is formed from a window that had one (by its utime, or by the stream's
+ * time when it came). So a second publisher cannot move the stream's clock far ahead and
+ * silence the first by its timestamps, nor have its poses mixed into a pair, as long as its
+ * samples differ from the cell's in ids, frame counters or stamps (see daemon/README.md,
+ * "Threat model", for what it can still do). When the accepted publisher has been silent for
+ * STATION_RESYNC_SAMPLES interleaved samples in a row and SOURCE_RESYNC_SILENCE_US of host time,
+ * the other one is accepted instead (a restarted bridge, a clock step): the samples it overtook
+ * are forgotten. */
 #ifndef AXYBD_STATION_H
 #define AXYBD_STATION_H
 
@@ -49,6 +55,7 @@ typedef struct station_params {
     double max_dropout;     /* max fraction of tracker samples in the window not visible */
     double max_latency_s;   /* how long the joint stream may lead the tracker's */
     double max_future_s;    /* how far a sample may lead the host clock */
+    double max_age_s;       /* how far it may lag it (0 = any: a replay's stamps are past) */
     int auto_detect;        /* 0: pairs only by station_capture */
 } station_params;
 
@@ -100,6 +107,8 @@ typedef struct station_stats {
     uint64_t source_switches;   /* another publisher accepted after the first fell silent */
     char last_interleaved[160]; /* the stream, the reason, the figures */
     uint64_t dropped_future;    /* utime too far ahead of the host clock */
+    uint64_t dropped_stale;     /* utime more than max_age behind it (a replayed recording) */
+    char last_stale[160];       /* the stream and the sample's age */
     uint64_t dropped_repeats;   /* the accepted tracker's last frame again (same utime, frame) */
     uint64_t dropped_joints;    /* joint count changed within the stream */
     char last_rejection[160];

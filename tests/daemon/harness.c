@@ -70,7 +70,9 @@ void h_init(harness *h, int port, const char *extra_config)
     assert_non_null(f);
     fprintf(f,
             "[lcm]\nurl = %s\n"
-            "[station]\nsettle_time = 0.3\nmin_samples = 10\nmax_latency = 0.3\n"
+            /* max_age 0: the samples are stamped an hour back (h->t), and faster than real
+             * time */
+            "[station]\nsettle_time = 0.3\nmin_samples = 10\nmax_latency = 0.3\nmax_age = 0\n"
             "[solve]\nmethod = zhuang\n"
             "[state]\ndirectory = %s\n%s",
             h->url, h->state, extra_config ? extra_config : "");

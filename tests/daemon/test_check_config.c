@@ -121,6 +121,20 @@ static void test_configs_the_daemon_refuses(void **state)
     expect_refused(text, 2, "exists and is not a directory");
 }
 
+/* [guidance] candidates: a bad candidates file is refused by --check-config and by the start,
+ * with the config's FILE:LINE and the candidates file's own. (config_load reads the file;
+ * --check-config also runs guidance_configure as the start does, for what only it checks.) */
+static void test_guidance_candidates_checked(void **state)
+{
+    (void)state;
+    char cand[128], text[512], want[192];
+    snprintf(cand, sizeof cand, "%s/cand.csv", dir);
+    write_conf(cand, "q1,q2,q3,q4,q5,q6\n0,0,0,0,0,0\n0,0,x,0,0,0\n");
+    snprintf(text, sizeof text, "[guidance]\nenabled = true\ncandidates = %s\n", cand);
+    snprintf(want, sizeof want, "candidates: %s:3: q3: 'x' is not a number", cand);
+    expect_refused(text, 3, want);
+}
+
 /* model_file = /etc/passwd: the file and line are named, none of its content is echoed. */
 static void test_model_file_not_echoed(void **state)
 {
@@ -182,6 +196,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_configs_the_daemon_refuses),
         cmocka_unit_test(test_model_file_not_echoed),
+        cmocka_unit_test(test_guidance_candidates_checked),
         cmocka_unit_test(test_fifo_and_device_do_not_hang),
         cmocka_unit_test(test_good_config_ok),
     };

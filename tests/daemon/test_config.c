@@ -45,6 +45,32 @@ static void test_batch_ms_range(void **state)
     expect_error(3, "out of range");
 }
 
+/* [station] max_age: seconds, 0 = any age; not applied to a file:// replay (its stamps are in
+ * the past by design), whether the URL is [lcm] url or $LCM_DEFAULT_URL. */
+static void test_max_age(void **state)
+{
+    (void)state;
+    assert_int_equal(parse("[station]\nmax_age = 7.5\n"), 0);
+    assert_near(cfg.max_age, 7.5, 0);
+    unsetenv("LCM_DEFAULT_URL");
+    assert_near(config_max_age(&cfg), 7.5, 0);
+    assert_int_equal(parse("[station]\nmax_age = 0\n"), 0);
+    assert_near(config_max_age(&cfg), 0, 0);
+    assert_int_equal(parse("[lcm]\nurl = file:///tmp/x.lcm?speed=0\n[station]\nmax_age = 3\n"), 0);
+    assert_int_equal(config_lcm_replayed(&cfg), 1);
+    assert_near(config_max_age(&cfg), 0, 0);
+    assert_int_equal(parse("[station]\nmax_age = 3\n"), 0);
+    setenv("LCM_DEFAULT_URL", "file:///tmp/x.lcm?speed=0", 1);
+    assert_near(config_max_age(&cfg), 0, 0);
+    setenv("LCM_DEFAULT_URL", "udpm://239.255.76.67:7667?ttl=0", 1);
+    assert_near(config_max_age(&cfg), 3, 0);
+    unsetenv("LCM_DEFAULT_URL");
+    assert_int_equal(parse("[station]\n\nmax_age = -1\n"), -1);
+    expect_error(3, "max_age: -1 is out of range");
+    assert_int_equal(parse("[station]\nmax_age = soon\n"), -1);
+    expect_error(2, "max_age");
+}
+
 static void test_flood_keys_and_url(void **state)
 {
     (void)state;
@@ -108,6 +134,8 @@ static void test_defaults_and_shipped_file(void **state)
     assert_near(shipped.max_dropout, def.max_dropout, 0);
     assert_near(shipped.max_latency, def.max_latency, 0);
     assert_near(shipped.max_future, def.max_future, 0);
+    assert_near(shipped.max_age, def.max_age, 0);
+    assert_near(def.max_age, 5, 0); /* like a command's freshness window */
     assert_near(shipped.batch_ms, def.batch_ms, 0);
     assert_true(def.batch_ms > 0 && def.batch_ms <= 5); /* the latency budget is 10 ms */
     assert_int_equal(shipped.min_pairs, def.min_pairs);
@@ -496,6 +524,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_kinematics_keys),
+        cmocka_unit_test(test_max_age),
         cmocka_unit_test(test_defaults_and_shipped_file),
         cmocka_unit_test(test_drift_keys),
         cmocka_unit_test(test_continuous_dejitter),

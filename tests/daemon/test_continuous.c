@@ -219,6 +219,44 @@ static void test_interleaved_spans(void **state)
     continuous_destroy(c);
 }
 
+/* [station] max_age (default 5 s) in the window's admission: a sample stamped 6 s before the
+ * host clock (a recording sent again) is dropped and counted with its age, not interleaved;
+ * with a file:// URL (a replay) any age is taken. */
+static void test_stale_samples(void **state)
+{
+    (void)state;
+    continuous *c = make(30.0, 300.0);
+    const int64_t now = 1700000000000000;
+    tracker_from(c, now - 6000000, now, "tool");
+    joints_from(c, now - 4000000, now, 6, "puma560");
+    continuous_stats st;
+    continuous_get_stats(c, &st);
+    assert_int_equal(st.dropped_stale, 1);
+    assert_int_equal(continuous_dropped(c), 1);
+    assert_int_equal(st.interleaved_tracker + st.interleaved_joints, 0);
+    assert_non_null(strstr(st.last_stale, "tracker sample stamped 6.0 s before the host clock"));
+    size_t nt, nj, cap;
+    continuous_window(c, &nt, &nj, &cap);
+    assert_int_equal(nt, 0);
+    assert_int_equal(nj, 1);
+    continuous_destroy(c);
+
+    config cfg;
+    config_default(&cfg);
+    axyb_error e;
+    assert_int_equal(axyb_model_builtin("puma560", &cfg.model, &e), AXYB_OK);
+    snprintf(cfg.lcm_url, sizeof cfg.lcm_url, "file:///tmp/session.lcm?speed=0");
+    char err[256];
+    c = continuous_create(&cfg, err, sizeof err);
+    assert_non_null(c);
+    tracker_from(c, now - 3600000000LL, now, "tool");
+    continuous_get_stats(c, &st);
+    assert_int_equal(st.dropped_stale, 0);
+    continuous_window(c, &nt, &nj, &cap);
+    assert_int_equal(nt, 1);
+    continuous_destroy(c);
+}
+
 /* A requested solve (the SOLVE command) starts at the next tick, before solve_interval_s, also
  * of a window solved already; with an empty window nothing is requested. */
 static void test_request(void **state)
@@ -250,9 +288,8 @@ static void test_request(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_window_bounds),
-        cmocka_unit_test(test_still_robot_no_solve),
-        cmocka_unit_test(test_interleaved_spans),
+        cmocka_unit_test(test_window_bounds),     cmocka_unit_test(test_still_robot_no_solve),
+        cmocka_unit_test(test_interleaved_spans), cmocka_unit_test(test_stale_samples),
         cmocka_unit_test(test_request),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -44,6 +44,7 @@ static station_params params(void)
     p.max_dropout = 0.3;
     p.max_latency_s = 0.2;
     p.max_future_s = 1.0;
+    p.max_age_s = 0; /* the samples are an hour older than NOW */
     p.auto_detect = 1;
     return p;
 }
@@ -725,33 +726,49 @@ static void test_sqrt_n_noise_reduction(void **state)
 }
 
 /* The hijack of issue 10: alongside the honest streams (stamped by the host clock as they are
- * sent, received 1 ms later), a second publisher sends valid samples stamped now + 0.99 s (within
- * max_future) at 20 Hz on one stream from attack_start to attack_end (s), with station 0's pose
- * 50 mm off (tracker) or station 0's joints (joints). attack_tracker: on the tracker stream, else
- * on the joints. Returns how many honest samples were refused; *sent: the attacker's samples. */
-static int run_hijack(station *st, const scene *s, double duration, double attack_start,
-                      double attack_end, int attack_tracker, collected *c, int *sent)
+ * sent, received 1 ms later), a second publisher sends valid samples on one stream from
+ * attack_start to attack_end (s), with station 0's pose 50 mm off (tracker) or station 0's joints
+ * (joints). attack_tracker: on the tracker stream, else on the joints. How it stamps them: */
+typedef enum hijack_kind {
+    HIJACK_AHEAD,    /* now + 0.99 s (within max_future), at 20 Hz */
+    HIJACK_NO_FRAME, /* the honest tracker counts frames; the attacker sends frame -1, stamped
+                        now + 1 ms (between the cell's samples), at 20 Hz */
+    HIJACK_RAMP      /* at 200 Hz, each stamp 40 ms further ahead of the host clock than the
+                        previous one, up to 0.99 s: every step under the lead tolerance */
+} hijack_kind;
+
+/* Returns how many honest samples were refused; *sent: the attacker's samples. */
+static int run_hijack_kind(station *st, const scene *s, double duration, double attack_start,
+                           double attack_end, int attack_tracker, hijack_kind kind, collected *c,
+                           int *sent)
 {
     double tj = 0, tt = 0, ta = attack_start;
+    double rate = kind == HIJACK_RAMP ? 200 : 20;
     int refused = 0;
+    int64_t frame = 0;
     *sent = 0;
     while (tj < duration || tt < duration) {
         double t = fmin(tj, tt);
         int64_t now = T0 + (int64_t)llround(t * 1e6) + 1000;
+        int64_t ahead = 990000;
+        if (kind == HIJACK_NO_FRAME)
+            ahead = 1000;
+        else if (kind == HIJACK_RAMP)
+            ahead = (int64_t)fmin(990000, 40000.0 * (*sent + 1));
         if (ta <= t && ta < attack_end) {
             if (attack_tracker) {
                 tracker_sample ts;
                 tracker_at(s, 0, &ts); /* a plausible pose: near station 0's */
                 ts.position[0] += 50;
-                ts.utime = now + 990000;
+                ts.utime = now + ahead;
                 station_add_tracker(st, &ts, now);
             } else {
                 joint_sample js;
                 joint_sample_at(s, 0, &js);
-                js.utime = now + 990000;
+                js.utime = now + ahead;
                 station_add_joints(st, &js, now);
             }
-            ta += 0.05;
+            ta += 1.0 / rate;
             (*sent)++;
         } else if (tj <= tt && tj < duration) {
             joint_sample js;
@@ -761,12 +778,21 @@ static int run_hijack(station *st, const scene *s, double duration, double attac
         } else {
             tracker_sample ts;
             tracker_at(s, tt, &ts);
+            if (kind == HIJACK_NO_FRAME)
+                ts.frame = frame++;
             refused += station_add_tracker(st, &ts, now) != 0;
             tt += 1.0 / 200;
         }
         drain(st, c);
     }
     return refused;
+}
+
+static int run_hijack(station *st, const scene *s, double duration, double attack_start,
+                      double attack_end, int attack_tracker, collected *c, int *sent)
+{
+    return run_hijack_kind(st, s, duration, attack_start, attack_end, attack_tracker, HIJACK_AHEAD,
+                           c, sent);
 }
 
 /* Every pair is its station's truth: never the attacker's pose, never a mix. */
@@ -829,7 +855,8 @@ static void check_hijack(int attack_tracker)
 
     /* An attacker heard before the cell holds the stream while it sends (the cell's samples are
      * then the interleaved ones), but no pair comes from a window with both, and once it stops
-     * the cell is accepted again and gives its true pairs. */
+     * the cell is accepted again and gives its true pairs: as soon as the cell's stamps pass
+     * the attacker's last one, before a second of silence would switch the stream. */
     st = station_create(&p);
     memset(&c, 0, sizeof c);
     run_hijack(st, &s, 5 * period(&s), 0, 3.7, attack_tracker, &c, &sent);
@@ -842,7 +869,7 @@ static void check_hijack(int attack_tracker)
     for (int i = 0; i < c.n; i++)
         assert_true(c.ev[i].kind != STATION_EVENT_PAIR || c.ev[i].pair.t_start > T0 + 3700000);
     assert_true(ss.pairs >= 1);
-    assert_int_equal(ss.source_switches, 1);
+    assert_int_equal(ss.source_switches, 0);
     station_destroy(st);
 }
 
@@ -901,14 +928,16 @@ static void test_other_ids_and_resync(void **state)
     assert_int_equal(c.ev[0].kind, STATION_EVENT_PAIR);
     assert_true(c.ev[0].pair.t_start > T0 + 300000);
 
-    /* ndi0 falls silent, ndi1 goes on (frame counters of its own): accepted after
-     * STATION_RESYNC_SAMPLES samples, once. */
-    for (int i = 0; i < 2 * STATION_RESYNC_SAMPLES; i++) {
+    /* ndi0 falls silent, ndi1 goes on (at 200 Hz): accepted once there have been
+     * STATION_RESYNC_SAMPLES of its samples and a second of host time without ndi0's, once. */
+    int silent = (int)(SOURCE_RESYNC_SILENCE_US / 5000);
+    assert_true(silent > STATION_RESYNC_SAMPLES);
+    for (int i = 0; i < 2 * silent; i++) {
         tracker_sample ts;
         tracker_at(&s, tt, &ts);
         snprintf(ts.tracker_id, sizeof ts.tracker_id, "ndi1");
-        int rc = station_add_tracker(st, &ts, NOW);
-        assert_int_equal(rc, i < STATION_RESYNC_SAMPLES - 1 ? -1 : 0);
+        int rc = station_add_tracker(st, &ts, NOW + (int64_t)(i + 1) * 5000);
+        assert_int_equal(rc, i < silent - 1 ? -1 : 0);
         tt += 1.0 / 200;
     }
     station_get_stats(st, &ss);
@@ -942,6 +971,216 @@ static void test_repeated_frame(void **state)
     station_destroy(st);
 }
 
+/* Issue 10's audit, G1a: an attacker with the cell's ids sends frame -1 between the cell's
+ * samples (stamped like them). frame -1 used to switch the frame-counter rule off, and its poses
+ * went into the pairs; now a stream that counts frames refuses a sample without a counter, and
+ * a stream without counters one with a counter. */
+static void test_hijack_frame_minus_one(void **state)
+{
+    (void)state;
+    station_params p = params();
+    station *st = station_create(&p);
+    scene s = base_scene();
+    s.stations = 5;
+    collected c = {0};
+    int sent;
+    int refused = run_hijack_kind(st, &s, 5 * period(&s), 0.3, 3.7, 1, HIJACK_NO_FRAME, &c, &sent);
+    station_stats ss;
+    station_get_stats(st, &ss);
+    print_message("frame -1 attack: %d sent, %llu interleaved, %llu pairs, %llu interleaved "
+                  "rejections; last: %s\n",
+                  sent, (unsigned long long)ss.interleaved_tracker, (unsigned long long)ss.pairs,
+                  (unsigned long long)ss.rejected_interleaved, ss.last_interleaved);
+    assert_int_equal(refused, 0);
+    assert_int_equal(ss.interleaved_tracker, sent);
+    assert_non_null(strstr(ss.last_interleaved, "no frame counter"));
+    check_pairs_true(&c, &s); /* no pair holds a pose of the attacker's */
+    assert_int_equal(c.n, 5);
+    for (int k = 0; k < 3; k++)
+        assert_rejected(&c.ev[k], STATION_REJECT_INTERLEAVED, "interleaved sources");
+    for (int k = 3; k < 5; k++)
+        assert_int_equal(c.ev[k].kind, STATION_EVENT_PAIR);
+    assert_int_equal(ss.source_switches, 0);
+    station_destroy(st);
+
+    /* The other way round: the stream carries no counter, a sample with one is another's. */
+    st = station_create(&p);
+    tracker_sample ts;
+    tracker_at(&s, 0.1, &ts);
+    assert_int_equal(station_add_tracker(st, &ts, NOW), 0);
+    ts.utime += 5000;
+    ts.frame = 1000000;
+    assert_int_equal(station_add_tracker(st, &ts, NOW), -1);
+    ts.frame = -1;
+    assert_int_equal(station_add_tracker(st, &ts, NOW), 0);
+    station_get_stats(st, &ss);
+    assert_int_equal(ss.interleaved_tracker, 1);
+    assert_non_null(strstr(ss.last_interleaved, "frame counter on a stream without"));
+    station_destroy(st);
+}
+
+/* Issue 10's audit, G1b: a lead raised by 40 ms a sample (each step under the 50 ms tolerance
+ * against the previous sample) up to 0.99 s took the stream over and set 898 honest samples
+ * aside. Judged against the stream's baseline, only the first attacker sample (40 ms ahead,
+ * within the tolerance) is taken; every later one is interleaved, and the cell's samples go on. */
+static void check_ramp(int attack_tracker)
+{
+    station_params p = params();
+    station *st = station_create(&p);
+    scene s = base_scene();
+    s.stations = 5;
+    collected c = {0};
+    int sent;
+    int refused =
+        run_hijack_kind(st, &s, 5 * period(&s), 0.3, 3.7, attack_tracker, HIJACK_RAMP, &c, &sent);
+    station_stats ss;
+    station_get_stats(st, &ss);
+    uint64_t il = attack_tracker ? ss.interleaved_tracker : ss.interleaved_joints;
+    print_message("%s ramp: %d sent, %llu interleaved, %d honest refused, %llu pairs, %llu "
+                  "switches; last: %s\n",
+                  attack_tracker ? "tracker" : "joint", sent, (unsigned long long)il, refused,
+                  (unsigned long long)ss.pairs, (unsigned long long)ss.source_switches,
+                  ss.last_interleaved);
+    /* The first one overtakes the cell's samples of its next 40 ms (joints at 250 Hz: 10, and
+     * one more as they are received 1 ms after their stamps) */
+    assert_true(refused <= 11);
+    assert_int_equal(il, (uint64_t)sent - 1 + (uint64_t)refused);
+    assert_int_equal(ss.source_switches, 0);
+    assert_non_null(strstr(ss.last_interleaved, "ahead of the stream"));
+    check_pairs_true(&c, &s);
+    assert_true(ss.pairs >= 2); /* stations 3 and 4, after the attack */
+    station_destroy(st);
+}
+
+static void test_hijack_ramped_lead(void **state)
+{
+    (void)state;
+    check_ramp(1);
+    check_ramp(0);
+}
+
+/* The honest cases the lead baseline must take: a tracker whose clock runs 0.3 s ahead of the
+ * host's (judged by its lead) and drifts by 100 ppm, received 0..20 ms after its stamps,
+ * through loop stalls of 0.4 s and 3 s (the samples of a stall arrive in one batch, then fresh
+ * ones), for two minutes at 200 Hz: not one sample set aside. */
+static void test_honest_leads_accepted(void **state)
+{
+    (void)state;
+    station_params p = params();
+    station *st = station_create(&p);
+    scene s = base_scene();
+    collected c = {0};
+    int n = 120 * 200;
+    double host = 0; /* the host clock when the sample is received (s from T0): increasing */
+    for (int i = 0; i < n; i++) {
+        double t = i / 200.0;
+        double at = t + 0.02 * uniform();
+        if (t >= 20.0 && t < 20.4)
+            at = 20.4; /* a stall: received when the loop wakes */
+        if (t >= 50.0 && t < 53.0)
+            at = 53.0;
+        host = fmax(host, at);
+        tracker_sample ts;
+        tracker_at(&s, t, &ts);
+        ts.frame = i;
+        ts.utime += 300000 + (int64_t)llround(100e-6 * t * 1e6); /* 0.3 s ahead, 100 ppm */
+        if (station_add_tracker(st, &ts, T0 + (int64_t)llround(host * 1e6)) != 0) {
+            station_stats ss;
+            station_get_stats(st, &ss);
+            fail_msg("sample %d (t %.3f s) set aside: %s", i, t, ss.last_interleaved);
+        }
+        drain(st, &c); /* no joints: nothing to judge */
+    }
+    station_stats ss;
+    station_get_stats(st, &ss);
+    assert_int_equal(ss.interleaved_tracker, 0);
+    station_destroy(st);
+}
+
+/* The cell publishes (200 Hz); between every two of its samples another publisher sends 150
+ * (more than STATION_RESYNC_SAMPLES). It used to take the stream over after 100; a switch now
+ * also takes the accepted publisher to have been silent for a second of host time. */
+static void test_flood_does_not_resync(void **state)
+{
+    (void)state;
+    station_params p = params();
+    station *st = station_create(&p);
+    scene s = base_scene();
+    collected c = {0};
+    int foreign = 0;
+    double tj = 0, tt = 0, end = 2 * period(&s);
+    while (tj < end || tt < end) {
+        int64_t now = T0 + (int64_t)llround(fmin(tj, tt) * 1e6) + 1000;
+        if (tj <= tt) {
+            joint_sample js;
+            joint_sample_at(&s, tj, &js);
+            assert_int_equal(station_add_joints(st, &js, now), 0);
+            tj += 1.0 / 250;
+        } else {
+            tracker_sample ts;
+            tracker_at(&s, tt, &ts);
+            assert_int_equal(station_add_tracker(st, &ts, now), 0);
+            for (int i = 0; i < 150 && tt > 0.1 && tt < 0.9; i++) {
+                tracker_sample fs = ts;
+                snprintf(fs.tracker_id, sizeof fs.tracker_id, "ndi1");
+                fs.utime = ts.utime + 1 + i * 10;
+                assert_int_equal(station_add_tracker(st, &fs, now), -1);
+                foreign++;
+            }
+            tt += 1.0 / 200;
+        }
+        drain(st, &c);
+    }
+    station_stats ss;
+    station_get_stats(st, &ss);
+    print_message("flood: %d foreign samples, %llu interleaved, %llu switches, %llu pairs\n",
+                  foreign, (unsigned long long)ss.interleaved_tracker,
+                  (unsigned long long)ss.source_switches, (unsigned long long)ss.pairs);
+    assert_true(foreign > 2 * STATION_RESYNC_SAMPLES);
+    assert_int_equal(ss.interleaved_tracker, (uint64_t)foreign);
+    assert_int_equal(ss.source_switches, 0);
+    check_pairs_true(&c, &s);
+    assert_true(ss.pairs >= 1); /* station 1 at least: the flood covered station 0 */
+    station_destroy(st);
+}
+
+/* [station] max_age: a sample stamped more than max_age before the host clock (a recording sent
+ * again) is dropped and counted, with the stream and its age; 0 takes any age. */
+static void test_stale_samples_dropped(void **state)
+{
+    (void)state;
+    station_params p = params();
+    p.max_age_s = 5;
+    station *st = station_create(&p);
+    scene s = base_scene();
+    joint_sample js;
+    tracker_sample ts;
+    joint_sample_at(&s, 0.5, &js);
+    assert_int_equal(station_add_joints(st, &js, js.utime + 6000000), -1);
+    tracker_at(&s, 0.5, &ts);
+    assert_int_equal(station_add_tracker(st, &ts, ts.utime + 7500000), -1);
+    station_stats ss;
+    station_get_stats(st, &ss);
+    assert_int_equal(ss.dropped_stale, 2);
+    assert_non_null(strstr(ss.last_stale, "tracker sample stamped 7.5 s before the host clock"));
+    assert_non_null(strstr(ss.last_stale, "max_age 5"));
+    assert_string_equal(ss.phase, "idle"); /* nothing of them was kept */
+    /* 4 s late is within the bound */
+    assert_int_equal(station_add_joints(st, &js, js.utime + 4000000), 0);
+    assert_int_equal(station_add_tracker(st, &ts, ts.utime + 4000000), 0);
+    station_get_stats(st, &ss);
+    assert_int_equal(ss.dropped_stale, 2);
+    assert_int_equal(ss.interleaved_tracker + ss.interleaved_joints, 0);
+    station_destroy(st);
+
+    p.max_age_s = 0;
+    st = station_create(&p);
+    assert_int_equal(station_add_joints(st, &js, js.utime + 3600000000LL), 0);
+    station_get_stats(st, &ss);
+    assert_int_equal(ss.dropped_stale, 0);
+    station_destroy(st);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -961,6 +1200,11 @@ int main(void)
         cmocka_unit_test(test_hijack_joints),
         cmocka_unit_test(test_other_ids_and_resync),
         cmocka_unit_test(test_repeated_frame),
+        cmocka_unit_test(test_hijack_frame_minus_one),
+        cmocka_unit_test(test_hijack_ramped_lead),
+        cmocka_unit_test(test_honest_leads_accepted),
+        cmocka_unit_test(test_flood_does_not_resync),
+        cmocka_unit_test(test_stale_samples_dropped),
         cmocka_unit_test(test_capture_command),
         cmocka_unit_test(test_so3_mean_exact),
         cmocka_unit_test(test_sqrt_n_noise_reduction),
