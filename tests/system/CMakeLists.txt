@@ -26,9 +26,10 @@ endforeach()
 
 # Issue 10's trust scenarios (test_trust.c): the stream hijack on each input, signed inputs.
 set(i 0)
-foreach(s hijack_tracker hijack_joints signed)
+foreach(s hijack_tracker hijack_joints signed hijack_frame)
   axyb_add_test(NAME system_${s} SOURCES test_trust.c syshelp.c
-                LIBS axyb_simcell axyb_formats axyb_lcmtypes axyb_auth LABELS system TIMEOUT 90)
+                LIBS axyb_simcell axyb_formats axyb_lcmtypes axyb_auth axybd_core LABELS system
+                TIMEOUT 90)
   target_compile_definitions(system_${s} PRIVATE TRUST_SCENARIO=${i})
   add_dependencies(system_${s} axybd axyb-sim-cell)
   math(EXPR i "${i} + 1")

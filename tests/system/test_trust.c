@@ -3,10 +3,14 @@
  *
  *   hijack_tracker  alongside the simulated cell, a second publisher sends valid poses stamped
  *                   now + 0.99 s (within max_future) at 20 Hz on AXYB_TRACKER during the first
- *                   three stations: no honest sample may be dropped, no pair may hold its pose,
+ *                   three stations: no honest sample may be dropped, no pair in pairs.json may
+ *                   hold its pose or joints, or be off the cell's truth,
  *                   status and log must name the interleaved sources, and the stations after
  *                   the attack must calibrate the cell.
  *   hijack_joints   the same on AXYB_JOINTS (joint states of a plausible pose).
+ *   hijack_frame    the tracker attack stamped by the host clock like the cell's samples, with
+ *                   frame -1 where the cell counts frames (before issue 10's audit frame -1
+ *                   switched the frame rule off and its poses went into the pairs).
  *   signed          [lcm] key_file set, axyb-sim-cell --key-file signs: the cell calibrates, and
  *                   unsigned, forged and other-key messages sent alongside are dropped and
  *                   counted (status unauthenticated_messages, log).
@@ -29,6 +33,7 @@
 #include "axyb_joint_state_t.h"
 #include "axyb_tracker_pose_t.h"
 #include "simcell.h"
+#include "store.h"
 #include "syshelp.h"
 
 #define TOL_POS     0.1
@@ -41,7 +46,7 @@
 typedef struct scenario {
     const char *name;
     int port;
-    int attack; /* 1 tracker, 2 joints, 0 none */
+    int attack; /* 1 tracker, 2 joints, 3 tracker stamped like the cell, 0 none */
     int signed_inputs;
 } scenario;
 
@@ -49,6 +54,7 @@ static const scenario scenarios[] = {
     {"hijack_tracker", 7901, 1, 0},
     {"hijack_joints", 7902, 2, 0},
     {"signed", 7903, 0, 1},
+    {"hijack_frame", 7904, 3, 0},
 };
 static const scenario *S = &scenarios[TRUST_SCENARIO];
 
@@ -66,18 +72,21 @@ static int64_t real_us(void)
     return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
 }
 
+/* The intruder's tracker position and joint angles (far from the cell's). */
+static const double intruder_p[3] = {250, -400, 600};
+static const double intruder_q[6] = {0.2, -0.4, 0.6, 0.1, 0.3, -0.2};
+
 /* The intruder's pose: valid, visible, with the cell's own ids, far from the tool's. */
 static void intruder_tracker(lcm_t *lcm, const axyb_auth_key *key, int forge)
 {
     axyb_tracker_pose_t m;
     memset(&m, 0, sizeof m);
-    m.utime = real_us() + (S->attack ? 990000 : 0);
+    /* hijack_frame: stamped by the host clock like the cell's own samples, among them */
+    m.utime = real_us() + (S->attack == 1 || S->attack == 2 ? 990000 : 0);
     m.tracker_id = (char *)"sim";
     m.target_id = (char *)"tool";
     m.frame = -1;
-    m.position[0] = 250;
-    m.position[1] = -400;
-    m.position[2] = 600;
+    memcpy(m.position, intruder_p, sizeof m.position);
     m.orientation[0] = 1;
     m.error_rms = 0.05;
     m.visible = 1;
@@ -92,7 +101,8 @@ static void intruder_tracker(lcm_t *lcm, const axyb_auth_key *key, int forge)
 
 static void intruder_joints(lcm_t *lcm, const axyb_auth_key *key)
 {
-    double q[6] = {0.2, -0.4, 0.6, 0.1, 0.3, -0.2};
+    double q[6];
+    memcpy(q, intruder_q, sizeof q);
     axyb_joint_state_t m;
     memset(&m, 0, sizeof m);
     m.utime = real_us() + (S->attack ? 990000 : 0);
@@ -125,6 +135,48 @@ static void write_key(const char *path, uint8_t fill)
     fputc('\n', f);
     fclose(f);
     assert_int_equal(chmod(path, 0600), 0);
+}
+
+/* Every pair axybd kept (pairs.json, read by the daemon's own loader) is the cell's: its tracker
+ * position is far from the intruder's, its joints are not the intruder's, and its tracker pose
+ * is the one the cell's truth gives for its joints (BASE * FK(q) * TOOL), so not even a few
+ * intruder samples were averaged into it (one in a hundred would move it by several mm). */
+static void check_pairs(const char *dir, const simcell_config *truth)
+{
+    store *st = store_create(dir, 100000);
+    assert_non_null(st);
+    char msg[512];
+    int rc = store_load(st, msg, sizeof msg);
+    if (rc < 0)
+        fail_msg("pairs.json: %s", msg);
+    int n = store_count(st);
+    assert_true(n >= STATIONS - 3);
+    double worst = 0;
+    for (int i = 0; i < n; i++) {
+        const station_pair *p = store_get(st, i);
+        double d2 = 0, dq = 0;
+        for (int k = 0; k < 3; k++)
+            d2 += (p->position[k] - intruder_p[k]) * (p->position[k] - intruder_p[k]);
+        for (int k = 0; k < 6 && k < p->num_joints; k++)
+            dq = fmax(dq, fabs(p->q[k] - intruder_q[k]));
+        if (sqrt(d2) < 50)
+            fail_msg("pair %d: tracker_position %.3f mm from the intruder's", i, sqrt(d2));
+        if (dq < 1e-3)
+            fail_msg("pair %d: joints within %.2g rad of the intruder's", i, dq);
+        axyb_transform B, A;
+        axyb_error e;
+        assert_int_equal(axyb_fk(&truth->model, p->q, p->num_joints, &B, &e), AXYB_OK);
+        axyb_transform_compose(&truth->base_in_world, &B, &A);
+        axyb_transform_compose(&A, &truth->tool_in_flange, &A);
+        double r2 = 0;
+        for (int k = 0; k < 3; k++)
+            r2 += (p->position[k] - A.t[k]) * (p->position[k] - A.t[k]);
+        worst = fmax(worst, sqrt(r2));
+    }
+    printf("[%s] pairs.json: %d pairs, none the intruder's; worst |A - BASE B TOOL| %.4f mm\n",
+           S->name, n, worst);
+    assert_true(worst < 1.0);
+    store_destroy(st);
 }
 
 static void test_trust(void **state)
@@ -184,7 +236,7 @@ static void test_trust(void **state)
     double plan = STATIONS * DWELL + (STATIONS - 1) * MOVE;
     sys_pump(&l, 0.5, 0); /* the cell's streams are established first */
     for (double next = mono(); mono() - t0 < ATTACK_S; next += 0.05) {
-        if (S->attack == 1) {
+        if (S->attack == 1 || S->attack == 3) {
             intruder_tracker(l.lcm, NULL, 0);
             sent++;
         } else if (S->attack == 2) {
@@ -257,6 +309,7 @@ static void test_trust(void **state)
     assert_true(tp <= TOL_POS && bp <= TOL_POS);
     assert_true(tr <= TOL_ROT_DEG && br <= TOL_ROT_DEG);
     assert_true(l.cal.rms_position < 0.05);
+    check_pairs(dir, &truth);
 }
 
 int main(void)
