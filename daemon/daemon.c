@@ -273,6 +273,17 @@ void daemon_drain_station(axybd *d)
     }
 }
 
+/* The host time a sample is judged at (max_future, max_age, its lead): when its LCM message was
+ * received (the udpm reader thread's clock), so samples that waited out a stalled loop are not
+ * taken for stale; read per sample otherwise (vDSO, tens of ns: a time taken once per pass
+ * would be older than samples stamped during a long drain, which max_future = 0 would then
+ * drop). A replay's receive times are the log's: the present is used instead, as before. */
+static int64_t sample_time(axybd *d)
+{
+    int64_t at = d->replay ? 0 : inputs_received_us(d->in);
+    return at > 0 ? at : loop_real_us();
+}
+
 /* The clocks are read per sample (vDSO, tens of ns): a time taken once per pass would be older
  * than samples stamped during a long drain, which max_future = 0 would then drop. */
 void daemon_on_tracker(void *user, const tracker_sample *s)
@@ -280,7 +291,7 @@ void daemon_on_tracker(void *user, const tracker_sample *s)
     axybd *d = user;
     d->tracker_count++;
     d->tracker_last_mono = loop_mono_us();
-    int64_t now = loop_real_us(); /* one clock for both paths: they judge the sample alike */
+    int64_t now = sample_time(d); /* one clock for both paths: they judge the sample alike */
     if (d->cont)
         continuous_add_tracker(d->cont, s, now);
     if (d->cfg.station_mode == CONFIG_MODE_CONTINUOUS)
@@ -295,7 +306,7 @@ void daemon_on_joints(void *user, const joint_sample *s)
     axybd *d = user;
     d->joints_count++;
     d->joints_last_mono = loop_mono_us();
-    int64_t now = loop_real_us();
+    int64_t now = sample_time(d);
     if (d->cont)
         continuous_add_joints(d->cont, s, now);
     if (d->cfg.station_mode == CONFIG_MODE_CONTINUOUS)

@@ -43,6 +43,7 @@ struct inputs {
     uint64_t rx_oversize, rx_dropped, rx_kernel; /* the receiver's counts when last noted */
     int queue_capacity;                          /* per LCM subscription, messages */
     int max_message_size; /* bytes; larger payloads are dropped before decoding */
+    int64_t received_us;  /* recv_utime of the LCM message being delivered; 0 = a driver's */
     inputs_counters c;
 };
 
@@ -219,6 +220,7 @@ static void on_tracker_lcm(const lcm_recv_buf_t *rbuf, const char *channel, void
     tracker_sample s;
     memset(&s, 0, sizeof s);
     s.utime = m.utime;
+    ip->owner->received_us = rbuf->recv_utime;
     copy_id(s.tracker_id, m.tracker_id);
     copy_id(s.target_id, m.target_id);
     s.frame = m.frame;
@@ -256,6 +258,7 @@ static void on_joints_lcm(const lcm_recv_buf_t *rbuf, const char *channel, void 
     joint_sample s;
     memset(&s, 0, sizeof s);
     s.utime = m.utime;
+    in->received_us = rbuf->recv_utime;
     copy_id(s.robot_id, m.robot_id);
     int ok = 1;
     if (m.num_joints < 1 || m.num_joints > SAMPLE_MAX_JOINTS) {
@@ -284,6 +287,7 @@ static void on_joints_lcm(const lcm_recv_buf_t *rbuf, const char *channel, void 
 static void on_driver_sample(void *user, const void *sample)
 {
     input *ip = user;
+    ip->owner->received_us = 0; /* a driver delivers as it reads: the sample is fresh */
     if (ip->is_tracker) {
         tracker_sample s = *(const tracker_sample *)sample;
         deliver_tracker(ip, &s, ip->type->name);
@@ -416,6 +420,11 @@ int64_t inputs_next_deadline(inputs *in)
         }
     }
     return best;
+}
+
+int64_t inputs_received_us(const inputs *in)
+{
+    return in->received_us;
 }
 
 const char *inputs_link(inputs *in, int which)

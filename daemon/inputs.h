@@ -52,6 +52,10 @@ void inputs_on_timer(inputs *in, int64_t mono_us);
 int64_t inputs_next_deadline(inputs *in); /* CLOCK_MONOTONIC us, -1 if none */
 /* "lcm", or the driver's link state. which: 0 tracker, 1 joints. */
 const char *inputs_link(inputs *in, int which);
+/* During a callback: the host clock (CLOCK_REALTIME, us) at which the LCM message being
+ * delivered was received (by the udpm reader thread, or liblcm), so a sample is judged by when
+ * it came, not by when a stalled loop got to it; 0 for a driver's sample. */
+int64_t inputs_received_us(const inputs *in);
 void inputs_get_counters(inputs *in, inputs_counters *out);
 /* Around one drain of LCM: begin resets the per-input counts of messages handled; end returns
  * the largest of them and counts a full queue for each input that had queue_capacity + 1

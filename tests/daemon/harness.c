@@ -70,12 +70,14 @@ void h_init(harness *h, int port, const char *extra_config)
     assert_non_null(f);
     fprintf(f,
             "[lcm]\nurl = %s\n"
-            /* max_age 0: the samples are stamped an hour back (h->t), and faster than real
-             * time */
-            "[station]\nsettle_time = 0.3\nmin_samples = 10\nmax_latency = 0.3\nmax_age = 0\n"
+            "[station]\nsettle_time = 0.3\nmin_samples = 10\nmax_latency = 0.3\n%s"
             "[solve]\nmethod = zhuang\n"
             "[state]\ndirectory = %s\n%s",
-            h->url, h->state, extra_config ? extra_config : "");
+            h->url,
+            /* max_age 0 unless the test sets it: the samples are stamped an hour back (h->t),
+             * and faster than real time */
+            extra_config && strstr(extra_config, "max_age") ? "" : "max_age = 0\n", h->state,
+            extra_config ? extra_config : "");
     fclose(f);
     h->lcm = lcm_create(h->url);
     assert_non_null(h->lcm);

@@ -3,8 +3,9 @@
  * a slow fsync or a long solve). axybd's input reader thread keeps reading during the stalls,
  * so every sample sent is taken: the totals it logs when it exits equal what this test sent,
  * and nothing is counted lost. With liblcm's queues of 20 messages per channel (the daemon
- * before its reader thread) each stall lost ~180 samples per channel. Real axybd, real LCM on
- * loopback. */
+ * before its reader thread) each stall lost ~180 samples per channel. The same stamped live
+ * with [station] max_age = 0.1 s: the samples that waited out a 200 ms stall are judged by when
+ * they were received, not taken for stale (none dropped). Real axybd, real LCM on loopback. */
 #include <setjmp.h>
 #include <signal.h>
 #include <stdarg.h>
@@ -87,10 +88,10 @@ static int count_lines(const char *log, const char *what)
     return n;
 }
 
-static void test_no_loss_in_stalls(void **state)
+/* live: stamped as sent (else an hour back), with max_age 0.1 s. */
+static void run_stalls(int live)
 {
-    (void)state;
-    h_init(&h, PORT, NULL);
+    h_init(&h, PORT, live ? "[station]\nmax_age = 0.1\n" : NULL);
     h_live = 1;
     const char *env[] = {"AXYBD_DEBUG_STALL_MS=200", NULL};
     h_spawn(&h, env);
@@ -120,7 +121,7 @@ static void test_no_loss_in_stalls(void **state)
     clock_gettime(CLOCK_MONOTONIC, &next);
     int sent = 0, stalls = 0;
     for (int i = 0; i < n; i++) {
-        js.utime = t0 + (int64_t)i * (1000000 / RATE_HZ);
+        js.utime = live ? real_us() : t0 + (int64_t)i * (1000000 / RATE_HZ);
         tp.utime = js.utime + 300;
         if (axyb_joint_state_t_publish(h.lcm, "AXYB_JOINTS", &js) == 0)
             sent++;
@@ -140,6 +141,11 @@ static void test_no_loss_in_stalls(void **state)
     }
     assert_int_equal(sent, 2 * n);
     h_pump(&h, 1500); /* the daemon drains what it holds */
+    assert_non_null(h.status);
+    print_message("status: dropped %lld; last_error: %s\n", (long long)h.status->dropped_samples,
+                  h.status->last_error);
+    assert_int_equal(h.status->dropped_samples, 0);
+    assert_int_equal(count_lines(h.log, "stale input"), 0);
     int stop = h_stop(&h, SIGTERM);
     assert_true(WIFEXITED(stop) && WEXITSTATUS(stop) == 0);
 
@@ -154,10 +160,23 @@ static void test_no_loss_in_stalls(void **state)
     assert_int_equal(joints, n);
 }
 
+static void test_no_loss_in_stalls(void **state)
+{
+    (void)state;
+    run_stalls(0);
+}
+
+static void test_no_stale_after_stalls(void **state)
+{
+    (void)state;
+    run_stalls(1);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_teardown(test_no_loss_in_stalls, stop_daemon),
+        cmocka_unit_test_teardown(test_no_stale_after_stalls, stop_daemon),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
