@@ -86,9 +86,10 @@ void continuous_destroy(continuous *c);
  * -1 with err (the old settings stay). */
 int continuous_configure(continuous *c, const config *cfg, char *err, size_t err_len);
 
-/* Samples in stream order; now_us: the host clock (CLOCK_REALTIME). A sample of another
- * publisher is set aside and its times refused (see the top); one too far in the future, a
- * repeated frame or a wrong joint count is dropped; each counted (continuous_get_stats). */
+/* Samples in stream order; now_us: the host clock (CLOCK_REALTIME) when it was received. A
+ * sample of another publisher is set aside and its times refused (see the top); one too far in
+ * the future or the past, a repeated frame or a wrong joint count is dropped; each counted
+ * (continuous_get_stats). */
 void continuous_add_tracker(continuous *c, const tracker_sample *s, int64_t now_us);
 void continuous_add_joints(continuous *c, const joint_sample *s, int64_t now_us);
 /* Drops the window (a RESET command); the last good result stays. */

@@ -124,8 +124,9 @@ void station_get_params(const station *s, station_params *out);
 int station_params_equal(const station_params *a, const station_params *b);
 void station_destroy(station *s);
 
-/* The samples of each stream in increasing utime; now_us is the host clock (CLOCK_REALTIME).
- * Returns 0 when kept, -1 when dropped (counted in the stats). Events that result are queued. */
+/* The samples of each stream in increasing utime; now_us is the host clock (CLOCK_REALTIME)
+ * when the sample was received. Returns 0 when kept, -1 when dropped (counted in the stats). Events
+ * that result are queued. */
 int station_add_tracker(station *s, const tracker_sample *t, int64_t now_us);
 int station_add_joints(station *s, const joint_sample *j, int64_t now_us);
 
