@@ -13,7 +13,9 @@
  *                   switched the frame rule off and its poses went into the pairs).
  *   signed          [lcm] key_file set, axyb-sim-cell --key-file signs: the cell calibrates, and
  *                   unsigned, forged and other-key messages sent alongside are dropped and
- *                   counted (status unauthenticated_messages, log).
+ *                   counted (status unauthenticated_messages, log); signed samples stamped
+ *                   30 s back (a captured message replayed) are dropped by [station]
+ *                   max_age and counted (dropped_samples, "stale input" in the log).
  *
  * One source, one scenario per executable (TRUST_SCENARIO, set by CMake). */
 #include <math.h>
@@ -77,12 +79,13 @@ static const double intruder_p[3] = {250, -400, 600};
 static const double intruder_q[6] = {0.2, -0.4, 0.6, 0.1, 0.3, -0.2};
 
 /* The intruder's pose: valid, visible, with the cell's own ids, far from the tool's. */
-static void intruder_tracker(lcm_t *lcm, const axyb_auth_key *key, int forge)
+/* age_us: stamped this far in the past (a captured message replayed later). */
+static void intruder_tracker(lcm_t *lcm, const axyb_auth_key *key, int forge, int64_t age_us)
 {
     axyb_tracker_pose_t m;
     memset(&m, 0, sizeof m);
     /* hijack_frame: stamped by the host clock like the cell's own samples, among them */
-    m.utime = real_us() + (S->attack == 1 || S->attack == 2 ? 990000 : 0);
+    m.utime = real_us() + (S->attack == 1 || S->attack == 2 ? 990000 : 0) - age_us;
     m.tracker_id = (char *)"sim";
     m.target_id = (char *)"tool";
     m.frame = -1;
@@ -232,27 +235,32 @@ static void test_trust(void **state)
     double t0 = mono();
 
     /* The attack (or the unauthenticated chatter) at 20 Hz while the cell runs. */
-    int sent = 0, unsigned_sent = 0, forged_sent = 0, other_sent = 0;
+    int sent = 0, unsigned_sent = 0, forged_sent = 0, other_sent = 0, stale_sent = 0;
     double plan = STATIONS * DWELL + (STATIONS - 1) * MOVE;
     sys_pump(&l, 0.5, 0); /* the cell's streams are established first */
     for (double next = mono(); mono() - t0 < ATTACK_S; next += 0.05) {
         if (S->attack == 1 || S->attack == 3) {
-            intruder_tracker(l.lcm, NULL, 0);
+            intruder_tracker(l.lcm, NULL, 0, 0);
             sent++;
         } else if (S->attack == 2) {
             intruder_joints(l.lcm, NULL);
             sent++;
         } else {
-            int kind = sent++ % 4;
+            int kind = sent++ % 5;
             if (kind == 0) {
-                intruder_tracker(l.lcm, NULL, 0);
+                intruder_tracker(l.lcm, NULL, 0, 0);
                 unsigned_sent++;
             } else if (kind == 1) {
-                intruder_tracker(l.lcm, NULL, k_cell.id);
+                intruder_tracker(l.lcm, NULL, k_cell.id, 0);
                 forged_sent++;
             } else if (kind == 2) {
-                intruder_tracker(l.lcm, &k_other, 0);
+                intruder_tracker(l.lcm, &k_other, 0, 0);
                 other_sent++;
+            } else if (kind == 3) {
+                /* A signed sample of the cell's captured 30 s ago and sent again: valid MAC,
+                 * refused by [station] max_age (default 5 s) */
+                intruder_tracker(l.lcm, &k_cell, 0, 30000000);
+                stale_sent++;
             } else {
                 intruder_joints(l.lcm, NULL);
                 unsigned_sent++;
@@ -281,7 +289,7 @@ static void test_trust(void **state)
            l.status.interleaved, l.status.unauthenticated, l.status.last_error, sim_rc, daemon_rc);
     int ok = l.cal.received > 0 && l.cal.status == 0 && tp <= TOL_POS && bp <= TOL_POS &&
              tr <= TOL_ROT_DEG && br <= TOL_ROT_DEG && sim_rc == 0 && daemon_rc == 0;
-    if (!ok || l.status.dropped != l.status.interleaved)
+    if (!ok || l.status.dropped != l.status.interleaved + stale_sent)
         sys_dump(logd);
     assert_int_equal(sim_rc, 0);
     assert_int_equal(daemon_rc, 0);
@@ -296,7 +304,9 @@ static void test_trust(void **state)
         assert_true(log_has(logd, "station rejected: interleaved sources"));
     } else {
         assert_int_equal(l.status.interleaved, 0);
-        assert_int_equal(l.status.dropped, 0);
+        assert_int_equal(l.status.dropped, stale_sent);
+        assert_true(stale_sent > 10);
+        assert_true(log_has(logd, "stale input"));
         assert_int_equal(l.status.unauthenticated, unsigned_sent + forged_sent + other_sent);
         assert_true(log_has(logd, "dropped unauthenticated input"));
         assert_true(log_has(logd, "bad MAC"));
