@@ -4,7 +4,8 @@
 axyb_add_test(NAME test_kinematics SOURCES test_kinematics.cpp LIBS axyb Eigen3::Eigen
               LABELS kinematics TIMEOUT 900)
 
-# axyb-solve --kinematics, the real binary on the example files.
+# axyb-solve --kinematics, the real binary on the example files and on poses of a perturbed
+# tests/models/ur5e_like.urdf (--write-model out.urdf read back).
 axyb_add_test(NAME test_cli_kinematics SOURCES test_cli_kinematics.c
               LIBS axyb_formats axyb PkgConfig::JANSSON m LABELS kinematics cli TIMEOUT 120)
 target_compile_definitions(test_cli_kinematics PRIVATE AXYB_SOLVE_BIN="$<TARGET_FILE:axyb-solve>")

@@ -858,7 +858,18 @@ void test_covariance_output(void **)
         for (size_t i = 0; i < s.size(); ++i)
             if ((int)(i % 5) != f)
                 train.push_back(s[i]);
-        const VecX x = gauss_newton(id, train, r.sigma_rot, r.sigma_pos, nullptr);
+        // Gauss-Newton as the reference's, stopped once the step is negligible: its own 1e-13
+        // is below the finite differences' noise, and its 30 iterations a minute of the
+        // sanitizer build.
+        VecX x = VecX::Zero(r.identified);
+        for (int it = 0; it < 10; ++it) {
+            const MatX Jf = num_jacobian(id, x, train, r.sigma_rot, r.sigma_pos);
+            const VecX rf = residuals(id, x, train, r.sigma_rot, r.sigma_pos);
+            const VecX dx = (Jf.transpose() * Jf).ldlt().solve(-Jf.transpose() * rf);
+            x += dx;
+            if (dx.norm() < 1e-9 * (1 + x.norm()))
+                break;
+        }
         axyb_robot_model m;
         axyb_transform b, t;
         apply(id, x, &m, &b, &t);
