@@ -160,9 +160,10 @@ typedef struct axyb_stream_result {
 /* Validation of one stream (the solve calls them too; tools call them first to map a sample
  * index to a file line). Tracker: times strictly increasing, visible samples' A finite and
  * orthonormal within tol, its translation within the length cap of axyb_solve for nt pairs
- * ((DBL_MAX / (2^64 nt))^(1/4), ~1e71), sigmas finite and >= 0. Joints: times strictly increasing, q[0..joints-1]
- * finite. AXYB_EINPUT with err->index the 0-based sample and a message naming it ("tracker sample
- * 7: ..." / "joint sample 7: ..."); AXYB_EINVAL for NULL with n > 0 or joints out of range. */
+ * ((DBL_MAX / (2^64 nt))^(1/4), ~1e71), sigmas finite and >= 0. Joints: times strictly
+ * increasing, q[0..joints-1] finite. AXYB_EINPUT with err->index the 0-based sample and a message
+ * naming it ("tracker sample 7: ..." / "joint sample 7: ..."); AXYB_EINVAL for NULL with n > 0 or
+ * joints out of range. */
 axyb_status axyb_stream_check_tracker(const axyb_stream_pose *tracker, size_t nt, double tol,
                                       axyb_error *err);
 axyb_status axyb_stream_check_joints(const axyb_stream_joints *joints, size_t nj, int njoints,
