@@ -60,6 +60,18 @@ static int all_finite(const double *v, int n)
     return 1;
 }
 
+/* No tracker or joint measures a length or angle of 1e9 in any unit (1000 km in mm, 1e9 m): a
+ * value beyond is garbage or an attack, and a pair made of it would fail every later solve
+ * (libaxyb's length cap) until dropped. The index of the first such value, or -1. */
+#define INPUT_MAX_MAGNITUDE 1e9
+static int first_huge(const double *v, int n)
+{
+    for (int i = 0; i < n; i++)
+        if (fabs(v[i]) > INPUT_MAX_MAGNITUDE)
+            return i;
+    return -1;
+}
+
 int inputs_check_tracker(tracker_sample *s, inputs_counters *c, char *why, size_t why_len)
 {
     if (s->utime <= 0) {
@@ -72,6 +84,13 @@ int inputs_check_tracker(tracker_sample *s, inputs_counters *c, char *why, size_
     if (!all_finite(s->position, 3) || !all_finite(s->orientation, 4)) {
         c->invalid_nan++;
         snprintf(why, why_len, "invalid tracker sample: NaN or Inf in the pose");
+        return -1;
+    }
+    const int big = first_huge(s->position, 3);
+    if (big >= 0) {
+        c->invalid_other++;
+        snprintf(why, why_len, "invalid tracker sample: position %c = %g is beyond %g", "xyz"[big],
+                 s -> position[big], INPUT_MAX_MAGNITUDE);
         return -1;
     }
     double *q = s->orientation;
@@ -104,6 +123,13 @@ int inputs_check_joints(const joint_sample *s, int model_joints, inputs_counters
         (s->has_velocity && !all_finite(s->velocity, s->num_joints))) {
         c->invalid_nan++;
         snprintf(why, why_len, "invalid joint state: NaN or Inf in the joint values");
+        return -1;
+    }
+    const int big = first_huge(s->position, s->num_joints);
+    if (big >= 0) {
+        c->invalid_other++;
+        snprintf(why, why_len, "invalid joint state: q%d = %g is beyond %g", big + 1,
+                 s->position[big], INPUT_MAX_MAGNITUDE);
         return -1;
     }
     return 0;

@@ -53,7 +53,7 @@ static void test_invalid_messages_counted(void **state)
     assert_int_equal(h_wait_pairs(&h, 2, 5000), 0);
     int64_t t = h.t;
 
-    /* Decoded but invalid: 4 kinds. */
+    /* Decoded but invalid: 6 kinds. */
     axyb_tracker_pose_t p = good_pose(t);
     p.position[1] = NAN;
     assert_int_equal(axyb_tracker_pose_t_publish(h.lcm, "AXYB_TRACKER", &p), 0);
@@ -65,6 +65,13 @@ static void test_invalid_messages_counted(void **state)
     assert_int_equal(axyb_joint_state_t_publish(h.lcm, "AXYB_JOINTS", &js), 0);
     js.num_joints = 6;
     js.position = q6;
+    assert_int_equal(axyb_joint_state_t_publish(h.lcm, "AXYB_JOINTS", &js), 0);
+    /* Finite but beyond any measurement: a station of them would fail every later solve. */
+    p = good_pose(t + 2);
+    p.position[2] = 1e100;
+    assert_int_equal(axyb_tracker_pose_t_publish(h.lcm, "AXYB_TRACKER", &p), 0);
+    double q6huge[6] = {0, 0, 0, 2e9, 0, 0};
+    js.position = q6huge;
     assert_int_equal(axyb_joint_state_t_publish(h.lcm, "AXYB_JOINTS", &js), 0);
 
     /* Undecodable: truncated tracker pose, truncated joint state, foreign type on each. */
@@ -87,7 +94,7 @@ static void test_invalid_messages_counted(void **state)
 
     h_pump(&h, 200);
     assert_int_equal(h_wait_status(&h, 3000), 0);
-    assert_int_equal(h.status->invalid_messages, 4);
+    assert_int_equal(h.status->invalid_messages, 6);
     assert_int_equal(h.status->undecodable_messages, 4);
     assert_int_equal(h.status->pairs, 2);
     assert_true(strlen(h.status->last_error) > 0);
