@@ -38,6 +38,26 @@ option(AXYB_BUILD_PYTHON "Build the Python module axyb (pybind11-dev, python3-de
 option(AXYB_WERROR "Treat warnings as errors (tools/check sets it)" OFF)
 option(AXYB_SANITIZE "Build everything with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(AXYB_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+option(AXYB_COMPRESS_DEBUG "Compress the debug sections of objects and programs (-gz)" OFF)
+
+# Every in-tree program and test links the static libaxyb, and Eigen's template names make its
+# debug information large: uncompressed, build/ holds 6-7 GB, the sanitizer build more. -gz
+# (zlib, standard ELF SHF_COMPRESSED sections; gdb, valgrind and the sanitizers' symbolizers read
+# them) cuts that to about a quarter, which is what lets tools/check fit a small CI disk. Off by
+# default: dwz, which Debian's debhelper runs on packaged debug information, refuses compressed
+# sections.
+if(AXYB_COMPRESS_DEBUG)
+  include(CheckCCompilerFlag)
+  include(CheckLinkerFlag)
+  check_c_compiler_flag(-gz AXYB_HAVE_GZ)
+  check_linker_flag(C -gz AXYB_HAVE_GZ_LINK)
+  if(NOT AXYB_HAVE_GZ OR NOT AXYB_HAVE_GZ_LINK)
+    message(FATAL_ERROR "AXYB_COMPRESS_DEBUG=ON: ${CMAKE_C_COMPILER} or its linker does not "
+                        "accept -gz (zlib-compressed debug sections); configure without it")
+  endif()
+  add_compile_options(-gz)
+  add_link_options(-gz)
+endif()
 
 if(AXYB_FUZZ)
   # libFuzzer instrumentation for everything; fuzz targets link -fsanitize=fuzzer themselves.
