@@ -186,8 +186,8 @@ static void mark(continuous *c, int tracker, int64_t utime, int64_t at, const ch
 }
 
 /* 0: the sample is the stream's (its ring rewound on a switch of publisher); -1: set aside. */
-static int admit(continuous *c, int tracker, const char *id_a, const char *id_b, int64_t frame,
-                 int64_t utime, int64_t now_us)
+static int admit(continuous *c, int tracker, const char *id_a, const char *id_b,
+                 sample_sender sender, int64_t frame, int64_t utime, int64_t now_us)
 {
     ring *r = tracker ? &c->tracker : &c->joints;
     if (utime > now_us + c->max_future_us) {
@@ -202,8 +202,8 @@ static int admit(continuous *c, int tracker, const char *id_a, const char *id_b,
         return -1;
     }
     char why[140];
-    switch (source_admit(tracker ? &c->tsrc : &c->jsrc, id_a, id_b, frame, utime, r->last_utime,
-                         now_us, why, sizeof why)) {
+    switch (source_admit(tracker ? &c->tsrc : &c->jsrc, id_a, id_b, sender, frame, utime,
+                         r->last_utime, now_us, why, sizeof why)) {
     case SOURCE_ACCEPT:
         return 0;
     case SOURCE_SWITCH:
@@ -471,7 +471,7 @@ int continuous_configure(continuous *c, const config *cfg, char *err, size_t err
 
 void continuous_add_tracker(continuous *c, const tracker_sample *s, int64_t now_us)
 {
-    if (admit(c, 1, s->tracker_id, s->target_id, s->frame, s->utime, now_us) != 0)
+    if (admit(c, 1, s->tracker_id, s->target_id, s->sender, s->frame, s->utime, now_us) != 0)
         return;
     c->added++;
     axyb_stream_pose *p = ring_push(&c->tracker, s->utime, c->window_s);
@@ -489,7 +489,7 @@ void continuous_add_joints(continuous *c, const joint_sample *s, int64_t now_us)
         c->st.dropped_joints++;
         return;
     }
-    if (admit(c, 0, "", s->robot_id, -1, s->utime, now_us) != 0)
+    if (admit(c, 0, "", s->robot_id, s->sender, -1, s->utime, now_us) != 0)
         return;
     c->added++;
     axyb_stream_joints *j = ring_push(&c->joints, s->utime, c->window_s);

@@ -247,6 +247,7 @@ static void on_tracker_lcm(const lcm_recv_buf_t *rbuf, const char *channel, void
     memset(&s, 0, sizeof s);
     s.utime = m.utime;
     ip->owner->received_us = rbuf->recv_utime;
+    s.sender = ip->owner->rx != NULL ? lcmrx_sender(ip->owner->rx) : 0;
     copy_id(s.tracker_id, m.tracker_id);
     copy_id(s.target_id, m.target_id);
     s.frame = m.frame;
@@ -285,6 +286,7 @@ static void on_joints_lcm(const lcm_recv_buf_t *rbuf, const char *channel, void 
     memset(&s, 0, sizeof s);
     s.utime = m.utime;
     in->received_us = rbuf->recv_utime;
+    s.sender = in->rx != NULL ? lcmrx_sender(in->rx) : 0;
     copy_id(s.robot_id, m.robot_id);
     int ok = 1;
     if (m.num_joints < 1 || m.num_joints > SAMPLE_MAX_JOINTS) {

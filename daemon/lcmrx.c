@@ -41,6 +41,7 @@ typedef struct node {
     size_t charge; /* bytes counted against the buffer */
     uint32_t size;
     int64_t recv_utime;
+    uint64_t sender; /* lcmrx_sender */
     int sub;
     unsigned char data[];
 } node;
@@ -66,6 +67,7 @@ struct lcmrx {
     int n_subs;
     pthread_t thread;
     int started;
+    uint64_t handling_sender; /* the main thread's: the sender of the message being handled */
 
     /* shared with the reader thread, under mu */
     pthread_mutex_t mu;
@@ -289,6 +291,11 @@ static void push(lcmrx *rx, node *n)
     pthread_mutex_unlock(&rx->mu);
 }
 
+static uint64_t sender_of(const struct sockaddr_in *a)
+{
+    return ((uint64_t)ntohl(a->sin_addr.s_addr) << 16) | ntohs(a->sin_port);
+}
+
 static int same_sender(const struct sockaddr_in *a, const struct sockaddr_in *b)
 {
     return a->sin_addr.s_addr == b->sin_addr.s_addr && a->sin_port == b->sin_port;
@@ -345,7 +352,7 @@ static int no_room(lcmrx *rx, size_t size)
     return full;
 }
 
-static void on_short(lcmrx *rx, size_t sz)
+static void on_short(lcmrx *rx, size_t sz, const struct sockaddr_in *from)
 {
     const char *ch = (const char *)rx->dgram + SHORT_HDR;
     size_t room = sz - SHORT_HDR;
@@ -370,6 +377,7 @@ static void on_short(lcmrx *rx, size_t sz)
         return;
     }
     memcpy(n->data, rx->dgram + off, len);
+    n->sender = sender_of(from);
     push(rx, n);
 }
 
@@ -414,6 +422,7 @@ static void on_fragment(lcmrx *rx, size_t sz, const struct sockaddr_in *from)
             count(rx, &rx->c.dropped);
             return;
         }
+        sl->n->sender = sender_of(from);
         sl->from = *from;
         sl->seqno = seqno;
         sl->remaining = total;
@@ -444,7 +453,7 @@ static void on_datagram(lcmrx *rx, size_t sz, const struct sockaddr_in *from)
     }
     uint32_t magic = be32(rx->dgram);
     if (magic == MAGIC_SHORT)
-        on_short(rx, sz);
+        on_short(rx, sz, from);
     else if (magic == MAGIC_LONG)
         on_fragment(rx, sz, from);
     else
@@ -551,11 +560,18 @@ int lcmrx_handle(lcmrx *rx, int max)
         rb.data = m->data;
         rb.data_size = m->size;
         rb.recv_utime = m->recv_utime;
+        rx->handling_sender = m->sender;
         s->h(&rb, s->channel, s->user);
+        rx->handling_sender = 0;
         free(m);
         n++;
     }
     return n;
+}
+
+uint64_t lcmrx_sender(const lcmrx *rx)
+{
+    return rx->handling_sender;
 }
 
 size_t lcmrx_queued_bytes(lcmrx *rx)

@@ -62,6 +62,10 @@ int lcmrx_start(lcmrx *rx, char *err, size_t err_len);
 int lcmrx_fd(const lcmrx *rx);
 /* Runs the handlers of up to max queued messages, oldest first; returns how many. */
 int lcmrx_handle(lcmrx *rx, int max);
+/* The sender of the message whose handler lcmrx_handle runs now: its IPv4 address and UDP port,
+ * (address << 16) | port (sample.h's sample_sender), which tells two publishers apart even on
+ * one host (each LCM instance sends from a port of its own); 0 outside a handler. */
+uint64_t lcmrx_sender(const lcmrx *rx);
 /* Bytes queued now. */
 size_t lcmrx_queued_bytes(lcmrx *rx);
 void lcmrx_get_counters(lcmrx *rx, lcmrx_counters *out);

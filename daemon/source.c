@@ -37,8 +37,16 @@ static void follow_lead(source *src, int64_t lead, int64_t now_us)
     src->lead += d;
 }
 
-source_verdict source_admit(source *src, const char *id_a, const char *id_b, int64_t frame,
-                            int64_t utime, int64_t last, int64_t now_us, char *why, size_t why_len)
+/* a.b.c.d:port */
+static void format_sender(char *dst, size_t len, sample_sender s)
+{
+    snprintf(dst, len, "%u.%u.%u.%u:%u", (unsigned)(s >> 40) & 255u, (unsigned)(s >> 32) & 255u,
+             (unsigned)(s >> 24) & 255u, (unsigned)(s >> 16) & 255u, (unsigned)s & 65535u);
+}
+
+source_verdict source_admit(source *src, const char *id_a, const char *id_b, sample_sender sender,
+                            int64_t frame, int64_t utime, int64_t last, int64_t now_us, char *why,
+                            size_t why_len)
 {
     int64_t lead = utime - now_us;
     const char *reason = NULL;
@@ -50,6 +58,14 @@ source_verdict source_admit(source *src, const char *id_a, const char *id_b, int
         /* ids are up to 31 characters; 16 of each name them well enough in a message */
         snprintf(fig, sizeof fig, "'%.16s%s%.16s' instead of '%.16s%s%.16s'", id_a,
                  id_a[0] ? "/" : "", id_b, src->id_a, src->id_a[0] ? "/" : "", src->id_b);
+    } else if (sender != 0 && src->sender != 0 && sender != src->sender) {
+        /* Each LCM instance sends from a UDP port of its own: a second publisher on the same
+         * host, with the cell's ids, counters and stamps, still differs here. */
+        char a[24], b[24];
+        format_sender(a, sizeof a, sender);
+        format_sender(b, sizeof b, src->sender);
+        reason = "other sender";
+        snprintf(fig, sizeof fig, "%s instead of %s", a, b);
     } else if (frame < 0 && src->frame >= 0) {
         /* A tracker sends its counter with every sample or never: a sample without one on a
          * stream that has one is another publisher (else -1 would switch the rule off). */
@@ -94,6 +110,7 @@ source_verdict source_admit(source *src, const char *id_a, const char *id_b, int
         src->known = 1;
         copy_id(src->id_a, id_a);
         copy_id(src->id_b, id_b);
+        src->sender = sender;
         src->lead = lead;
     } else {
         follow_lead(src, lead, now_us);

@@ -30,6 +30,7 @@
 typedef struct source {
     int known;
     char id_a[SAMPLE_ID_LEN], id_b[SAMPLE_ID_LEN]; /* tracker_id and target_id / robot_id */
+    sample_sender sender;                          /* its network address and port; 0 = not known */
     int64_t frame;        /* its last tracker frame counter; -1: its samples carry none */
     int64_t lead;         /* baseline of utime - host clock (source.c follow_lead) */
     int64_t heard_us;     /* host clock of its last accepted sample */
@@ -44,10 +45,13 @@ typedef enum source_verdict {
     SOURCE_INTERLEAVED = 3 /* another publisher: not used; why says so with figures */
 } source_verdict;
 
-/* The verdict on one sample. ids: tracker_id/target_id, or "" and robot_id; frame: the tracker's
- * frame counter (-1 = none; joints -1); last: the stream's newest accepted utime (INT64_MIN =
- * none); now_us: the host clock (CLOCK_REALTIME). On ACCEPT and SWITCH src follows the sample. */
-source_verdict source_admit(source *src, const char *id_a, const char *id_b, int64_t frame,
-                            int64_t utime, int64_t last, int64_t now_us, char *why, size_t why_len);
+/* The verdict on one sample. ids: tracker_id/target_id, or "" and robot_id; sender: where the
+ * sample came from (0 = not known: then only the other rules tell publishers apart); frame: the
+ * tracker's frame counter (-1 = none; joints -1); last: the stream's newest accepted utime
+ * (INT64_MIN = none); now_us: the host clock (CLOCK_REALTIME). On ACCEPT and SWITCH src follows the
+ * sample. */
+source_verdict source_admit(source *src, const char *id_a, const char *id_b, sample_sender sender,
+                            int64_t frame, int64_t utime, int64_t last, int64_t now_us, char *why,
+                            size_t why_len);
 
 #endif

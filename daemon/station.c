@@ -553,11 +553,11 @@ static void rewind_stream(station *s, int tracker, int64_t utime)
 /* 0 when the sample comes from the stream's accepted publisher (or makes its first), else -1:
  * interleaved, counted and marked (see station.h; the verdict is source.c's). */
 static int admit(station *s, source *src, int tracker, const char *id_a, const char *id_b,
-                 int64_t frame, int64_t utime, int64_t now_us)
+                 sample_sender sender, int64_t frame, int64_t utime, int64_t now_us)
 {
     int64_t last = tracker ? s->tlast : s->jlast;
     char why[140];
-    switch (source_admit(src, id_a, id_b, frame, utime, last, now_us, why, sizeof why)) {
+    switch (source_admit(src, id_a, id_b, sender, frame, utime, last, now_us, why, sizeof why)) {
     case SOURCE_ACCEPT:
         return 0;
     case SOURCE_SWITCH:
@@ -616,7 +616,7 @@ int station_add_joints(station *s, const joint_sample *j, int64_t now_us)
         s->st.dropped_joints++;
         return -1;
     }
-    if (admit(s, &s->jsrc, 0, "", j->robot_id, -1, j->utime, now_us) != 0)
+    if (admit(s, &s->jsrc, 0, "", j->robot_id, j->sender, -1, j->utime, now_us) != 0)
         return -1;
     s->num_joints = j->num_joints;
     int64_t prev = s->jlast;
@@ -655,7 +655,8 @@ int station_add_tracker(station *s, const tracker_sample *t, int64_t now_us)
 {
     if (out_of_time(s, 1, t->utime, now_us) != 0)
         return -1;
-    if (admit(s, &s->tsrc, 1, t->tracker_id, t->target_id, t->frame, t->utime, now_us) != 0)
+    if (admit(s, &s->tsrc, 1, t->tracker_id, t->target_id, t->sender, t->frame, t->utime, now_us) !=
+        0)
         return -1;
     trec *r;
     if (s->tcount == RING) {

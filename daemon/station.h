@@ -20,7 +20,8 @@
  *
  * Within one stream, a sample that leads the host clock by more than max_future_s, or lags it by
  * more than max_age_s (when not 0), is dropped and counted. Each stream has one accepted
- * publisher (the first one heard): a sample from another (other ids; no frame counter on a
+ * publisher (the first one heard): a sample from another (other ids; another sender, the UDP
+ * address and port of an LCM message when both are known; no frame counter on a
  * stream whose tracker counts frames, or one on a stream without; a utime or tracker frame
  * counter that does not increase; a sample ahead of the host clock by more than
  * STATION_LEAD_TOL_US beyond the stream's baseline lead, a baseline that follows the accepted
@@ -29,7 +30,7 @@
  * counted, and no pair is formed from a window that had one (by its utime, or by the stream's
  * time when it came). So a second publisher cannot move the stream's clock far ahead and
  * silence the first by its timestamps, nor have its poses mixed into a pair, as long as its
- * samples differ from the cell's in ids, frame counters or stamps (see daemon/README.md,
+ * samples differ from the cell's in sender, ids, frame counters or stamps (see daemon/README.md,
  * "Threat model", for what it can still do). When the accepted publisher has been silent for
  * STATION_RESYNC_SAMPLES interleaved samples in a row and SOURCE_RESYNC_SILENCE_US of host time,
  * the other one is accepted instead (a restarted bridge, a clock step): the samples it overtook

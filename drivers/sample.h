@@ -8,6 +8,11 @@
 #define SAMPLE_MAX_JOINTS 16
 #define SAMPLE_ID_LEN     32
 
+/* Who sent a sample over the network: its IPv4 address and UDP port, (address << 16) | port in
+ * host order (daemon/lcmrx.c). 0 = not known: a serial or CAN driver's sample, or one that
+ * came through another LCM provider than udpm. */
+typedef uint64_t sample_sender;
+
 /* A_i candidate: T_world_tool from a tracker. */
 typedef struct tracker_sample {
     int64_t utime; /* host clock (CLOCK_REALTIME) at reception, microseconds */
@@ -18,6 +23,7 @@ typedef struct tracker_sample {
     double orientation[4]; /* unit quaternion w, x, y, z */
     double error_rms;      /* tracker's error estimate; negative = unknown */
     int visible;           /* 0: missing/disabled; pose fields undefined */
+    sample_sender sender;
 } tracker_sample;
 
 /* B_i candidate: joint readings of one robot. */
@@ -28,6 +34,7 @@ typedef struct joint_sample {
     double position[SAMPLE_MAX_JOINTS]; /* rad (length for prismatic joints) */
     int has_velocity;
     double velocity[SAMPLE_MAX_JOINTS];
+    sample_sender sender;
 } joint_sample;
 
 #endif

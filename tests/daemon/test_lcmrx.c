@@ -2,7 +2,8 @@
  * fragmented messages arrive byte for byte as liblcm sent them; oversize ones (short, or
  * fragmented and announced so in the first fragment) and foreign datagrams are counted and
  * never delivered; a forged first fragment announcing 1 GB allocates nothing; a full buffer
- * drops and counts, and every message it took is then delivered in order. */
+ * drops and counts, and every message it took is then delivered in order. Each message's sender
+ * (address and port) is known to its handler. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -210,6 +211,85 @@ static void test_short_oversize_and_full_buffer(void **state)
     lcmrx_close(rx);
 }
 
+typedef struct senders {
+    lcmrx *rx;
+    int n;
+    uint64_t of[8];
+} senders;
+
+static void on_sender(const lcm_recv_buf_t *rb, const char *channel, void *user)
+{
+    (void)rb;
+    (void)channel;
+    senders *s = user;
+    if (s->n < 8)
+        s->of[s->n++] = lcmrx_sender(s->rx);
+}
+
+/* Two LCM instances of this process, and a socket of ours bound to a known port: a short and a
+ * fragmented message of one instance have its sender, the other instance another (each sends
+ * from a port of its own), and the raw socket's message has its port. */
+static void test_sender(void **state)
+{
+    (void)state;
+    char url[96], err[256];
+    test_lcm_url(PORT, url, sizeof url);
+    lcmrx *rx = lcmrx_open(url, 1 << 20, 128 << 10, err, sizeof err);
+    if (rx == NULL)
+        fail_msg("%s", err);
+    senders s;
+    memset(&s, 0, sizeof s);
+    s.rx = rx;
+    assert_int_equal(lcmrx_subscribe(rx, "RX_S", on_sender, &s), 0);
+    assert_int_equal(lcmrx_start(rx, err, sizeof err), 0);
+    lcm_t *a = lcm_create(url), *b = lcm_create(url);
+    assert_non_null(a);
+    assert_non_null(b);
+    publish(a, "RX_S", 100, 1);
+    publish(a, "RX_S", 100000, 2); /* fragmented */
+    publish(b, "RX_S", 100, 3);
+
+    int sock = socket(AF_INET, SOCK_DGRAM, 0);
+    assert_true(sock >= 0);
+    unsigned char ttl = 0, loop = 1;
+    setsockopt(sock, IPPROTO_IP, IP_MULTICAST_TTL, &ttl, sizeof ttl);
+    setsockopt(sock, IPPROTO_IP, IP_MULTICAST_LOOP, &loop, sizeof loop);
+    struct sockaddr_in me;
+    memset(&me, 0, sizeof me);
+    me.sin_family = AF_INET;
+    assert_int_equal(bind(sock, (struct sockaddr *)&me, sizeof me), 0);
+    socklen_t ml = sizeof me;
+    assert_int_equal(getsockname(sock, (struct sockaddr *)&me, &ml), 0);
+    unsigned char d[8 + 5 + 4] = {'L', 'C', '0', '2', 0, 0, 0, 9, 'R', 'X', '_', 'S', 0, 1, 2, 3};
+    struct sockaddr_in to;
+    memset(&to, 0, sizeof to);
+    to.sin_family = AF_INET;
+    to.sin_port = htons((uint16_t)test_port(PORT));
+    inet_aton("239.255.76.67", &to.sin_addr);
+    assert_int_equal(sendto(sock, d, sizeof d, 0, (struct sockaddr *)&to, sizeof to),
+                     (ssize_t)sizeof d);
+
+    for (int i = 0; i < 300 && s.n < 4; i++) {
+        struct pollfd p = {lcmrx_fd(rx), POLLIN, 0};
+        if (poll(&p, 1, 10) > 0)
+            lcmrx_handle(rx, 1000);
+    }
+    print_message("senders: %012llx %012llx %012llx %012llx (raw socket port %u)\n",
+                  (unsigned long long)s.of[0], (unsigned long long)s.of[1],
+                  (unsigned long long)s.of[2], (unsigned long long)s.of[3],
+                  (unsigned)ntohs(me.sin_port));
+    assert_int_equal(s.n, 4);
+    assert_true(s.of[0] != 0);
+    assert_true(s.of[0] == s.of[1]); /* short and fragmented, one instance */
+    assert_true(s.of[2] != 0 && s.of[2] != s.of[0]);
+    assert_int_equal(s.of[3] & 0xffff, ntohs(me.sin_port));
+    assert_int_equal(lcmrx_sender(rx), 0); /* outside a handler */
+    close(sock);
+    lcm_destroy(a);
+    lcm_destroy(b);
+    lcmrx_close(rx);
+}
+
 static void test_bad_urls(void **state)
 {
     (void)state;
@@ -229,6 +309,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_messages_and_oversize),
         cmocka_unit_test(test_short_oversize_and_full_buffer),
+        cmocka_unit_test(test_sender),
         cmocka_unit_test(test_bad_urls),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -733,9 +733,15 @@ typedef enum hijack_kind {
     HIJACK_AHEAD,    /* now + 0.99 s (within max_future), at 20 Hz */
     HIJACK_NO_FRAME, /* the honest tracker counts frames; the attacker sends frame -1, stamped
                         now + 1 ms (between the cell's samples), at 20 Hz */
-    HIJACK_RAMP      /* at 200 Hz, each stamp 40 ms further ahead of the host clock than the
+    HIJACK_RAMP,     /* at 200 Hz, each stamp 40 ms further ahead of the host clock than the
                         previous one, up to 0.99 s: every step under the lead tolerance */
+    HIJACK_SENDER    /* stamped now + 1 ms like HIJACK_NO_FRAME, but with the cell's ids and
+                        frame rule (none): it differs from the cell only in its UDP port */
 } hijack_kind;
+
+/* 127.0.0.1:40000 and 127.0.0.1:40001, as lcmrx reports them (sample_sender). */
+#define CELL_SENDER     (((uint64_t)0x7f000001 << 16) | 40000)
+#define INTRUDER_SENDER (((uint64_t)0x7f000001 << 16) | 40001)
 
 /* Returns how many honest samples were refused; *sent: the attacker's samples. */
 static int run_hijack_kind(station *st, const scene *s, double duration, double attack_start,
@@ -751,7 +757,7 @@ static int run_hijack_kind(station *st, const scene *s, double duration, double 
         double t = fmin(tj, tt);
         int64_t now = T0 + (int64_t)llround(t * 1e6) + 1000;
         int64_t ahead = 990000;
-        if (kind == HIJACK_NO_FRAME)
+        if (kind == HIJACK_NO_FRAME || kind == HIJACK_SENDER)
             ahead = 1000;
         else if (kind == HIJACK_RAMP)
             ahead = (int64_t)fmin(990000, 40000.0 * (*sent + 1));
@@ -761,11 +767,13 @@ static int run_hijack_kind(station *st, const scene *s, double duration, double 
                 tracker_at(s, 0, &ts); /* a plausible pose: near station 0's */
                 ts.position[0] += 50;
                 ts.utime = now + ahead;
+                ts.sender = kind == HIJACK_SENDER ? INTRUDER_SENDER : 0;
                 station_add_tracker(st, &ts, now);
             } else {
                 joint_sample js;
                 joint_sample_at(s, 0, &js);
                 js.utime = now + ahead;
+                js.sender = kind == HIJACK_SENDER ? INTRUDER_SENDER : 0;
                 station_add_joints(st, &js, now);
             }
             ta += 1.0 / rate;
@@ -773,6 +781,7 @@ static int run_hijack_kind(station *st, const scene *s, double duration, double 
         } else if (tj <= tt && tj < duration) {
             joint_sample js;
             joint_sample_at(s, tj, &js);
+            js.sender = kind == HIJACK_SENDER ? CELL_SENDER : 0;
             refused += station_add_joints(st, &js, now) != 0;
             tj += 1.0 / 250;
         } else {
@@ -780,6 +789,7 @@ static int run_hijack_kind(station *st, const scene *s, double duration, double 
             tracker_at(s, tt, &ts);
             if (kind == HIJACK_NO_FRAME)
                 ts.frame = frame++;
+            ts.sender = kind == HIJACK_SENDER ? CELL_SENDER : 0;
             refused += station_add_tracker(st, &ts, now) != 0;
             tt += 1.0 / 200;
         }
@@ -1019,6 +1029,72 @@ static void test_hijack_frame_minus_one(void **state)
     station_destroy(st);
 }
 
+/* A second publisher that copies everything the cell's samples carry - ids, no frame counter,
+ * stamps 1 ms after the cell's, within the lead tolerance - and sends from another UDP port
+ * (another process, or another LCM instance on the cell PC): only the sender tells it apart.
+ * Without the sender rule its poses went into station 0's window (rejected as moved). A
+ * publisher restarted on a new port is accepted after the resync silence, as with other ids. */
+static void check_sender(int attack_tracker)
+{
+    station_params p = params();
+    station *st = station_create(&p);
+    scene s = base_scene();
+    s.stations = 5;
+    collected c = {0};
+    int sent;
+    int refused =
+        run_hijack_kind(st, &s, 5 * period(&s), 0.3, 3.7, attack_tracker, HIJACK_SENDER, &c, &sent);
+    station_stats ss;
+    station_get_stats(st, &ss);
+    uint64_t il = attack_tracker ? ss.interleaved_tracker : ss.interleaved_joints;
+    print_message("%s from another port: %d sent, %llu interleaved, %llu pairs, %llu interleaved "
+                  "rejections; last: %s\n",
+                  attack_tracker ? "tracker" : "joints", sent, (unsigned long long)il,
+                  (unsigned long long)ss.pairs, (unsigned long long)ss.rejected_interleaved,
+                  ss.last_interleaved);
+    assert_int_equal(refused, 0);
+    assert_int_equal(il, (uint64_t)sent);
+    assert_non_null(strstr(ss.last_interleaved, "other sender, 127.0.0.1:40001 instead of "
+                                                "127.0.0.1:40000"));
+    check_pairs_true(&c, &s);
+    assert_int_equal(c.n, 5);
+    for (int k = 0; k < 3; k++)
+        assert_rejected(&c.ev[k], STATION_REJECT_INTERLEAVED, "interleaved sources");
+    for (int k = 3; k < 5; k++)
+        assert_int_equal(c.ev[k].kind, STATION_EVENT_PAIR);
+    assert_int_equal(ss.source_switches, 0);
+    station_destroy(st);
+}
+
+static void test_hijack_other_sender(void **state)
+{
+    (void)state;
+    check_sender(1);
+    check_sender(0);
+
+    /* The cell's tracker publisher restarts (a new port): its samples are another sender's
+     * until the old one has been silent for the resync samples and second. */
+    station_params p = params();
+    station *st = station_create(&p);
+    scene s = base_scene();
+    tracker_sample ts;
+    tracker_at(&s, 0, &ts);
+    ts.sender = CELL_SENDER;
+    assert_int_equal(station_add_tracker(st, &ts, NOW), 0);
+    int silent = (int)(SOURCE_RESYNC_SILENCE_US / 5000);
+    for (int i = 0; i < 2 * silent; i++) {
+        tracker_at(&s, 0.005 * (i + 1), &ts);
+        ts.sender = INTRUDER_SENDER;
+        int rc = station_add_tracker(st, &ts, NOW + (int64_t)(i + 1) * 5000);
+        assert_int_equal(rc, i < silent - 1 ? -1 : 0);
+    }
+    station_stats ss;
+    station_get_stats(st, &ss);
+    assert_int_equal(ss.source_switches, 1);
+    assert_int_equal(ss.interleaved_tracker, (uint64_t)silent - 1);
+    station_destroy(st);
+}
+
 /* Issue 10's audit, G1b: a lead raised by 40 ms a sample (each step under the 50 ms tolerance
  * against the previous sample) up to 0.99 s took the stream over and set 898 honest samples
  * aside. Judged against the stream's baseline, only the first attacker sample (40 ms ahead,
@@ -1202,6 +1278,7 @@ int main(void)
         cmocka_unit_test(test_repeated_frame),
         cmocka_unit_test(test_hijack_frame_minus_one),
         cmocka_unit_test(test_hijack_ramped_lead),
+        cmocka_unit_test(test_hijack_other_sender),
         cmocka_unit_test(test_honest_leads_accepted),
         cmocka_unit_test(test_flood_does_not_resync),
         cmocka_unit_test(test_stale_samples_dropped),

@@ -421,6 +421,7 @@ static void run(int mode)
         const char *log = slurp(logd);
         assert_non_null(log);
         assert_non_null(strstr(log, "interleaved sources: "));
+        assert_non_null(strstr(log, "other sender, ")); /* the intruder's own port */
         /* The last solve with the attack in its window: the tracker samples of the span it
          * touched are out of the pairs (attack_span), all of it once the window reaches past
          * that (always, unless a sanitizer on a loaded host

@@ -11,6 +11,9 @@
  *   hijack_frame    the tracker attack stamped by the host clock like the cell's samples, with
  *                   frame -1 where the cell counts frames (before issue 10's audit frame -1
  *                   switched the frame rule off and its poses went into the pairs).
+ *   In the three hijacks the intruder (this process) has the cell's ids; what the log names
+ *   first is its UDP port, another than axyb-sim-cell's (the frame and lead rules behind that
+ *   are daemon_station's, with the sender unknown).
  *   signed          [lcm] key_file set, axyb-sim-cell --key-file signs: the cell calibrates, and
  *                   unsigned, forged and other-key messages sent alongside are dropped and
  *                   counted (status unauthenticated_messages, log); signed samples stamped
@@ -300,6 +303,7 @@ static void test_trust(void **state)
         assert_in_range(l.status.interleaved, sent - 2, sent);
         assert_non_null(strstr(l.status.last_error, "interleaved sources"));
         assert_true(log_has(logd, "interleaved sources"));
+        assert_true(log_has(logd, "other sender, "));
         assert_true(l.status.stations_rejected >= 3);
         assert_true(log_has(logd, "station rejected: interleaved sources"));
     } else {
