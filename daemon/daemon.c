@@ -108,6 +108,7 @@ void daemon_save_calibration(axybd *d)
         d->last_error_src = ERR_SAVE;
     } else {
         d->save_failed &= ~2;
+        drift_on_saved(d);
         if (d->save_failed == 0)
             daemon_clear_error(d, ERR_SAVE, "calibration saved again");
     }

@@ -72,6 +72,35 @@ static int archive_calibration(axybd *d, const char *pairs_path, char *moved, si
     return 0;
 }
 
+/* drift.json: a drift raised and not re-calibrated yet. calibration.json has gone to the
+ * archive, and the pairs after the drift are too few for a solve: without this file a restart
+ * would come back as a cell collecting its first pairs, the drift and its text forgotten, and
+ * the re-calibration published without its note. Removed once calibration.json carries the
+ * note (drift_on_saved), and by a RESET. */
+#define PENDING "drift.json"
+
+static void save_pending(axybd *d)
+{
+    json_t *root = json_pack("{s:s}", "drift", d->drift.text);
+    char *out = root != NULL ? json_dumps(root, JSON_INDENT(2)) : NULL;
+    json_decref(root);
+    char msg[512] = "out of memory";
+    if (out == NULL ||
+        store_write_file(d->state_dir, PENDING, out, strlen(out), 0, msg, sizeof msg) != 0)
+        daemon_log("drift: cannot save %s (%s): a restart before the re-calibration would not "
+                   "know of the drift",
+                   PENDING, msg);
+    free(out);
+}
+
+static void remove_pending(axybd *d)
+{
+    char path[4200];
+    snprintf(path, sizeof path, "%s/" PENDING, d->state_dir);
+    if (unlink(path) != 0 && errno != ENOENT)
+        daemon_log("drift: cannot remove %s: %s", path, strerror(errno));
+}
+
 static void raise_drift(axybd *d, const policy_result *r, const axyb_drift_options *o)
 {
     drift_watch *w = &d->drift;
@@ -124,6 +153,7 @@ static void raise_drift(axybd *d, const policy_result *r, const axyb_drift_optio
     policy_forget(d->pol);
     w->active = 1;
     w->recalibration = 0;
+    save_pending(d);
     daemon_set_error(d,
                      "drift: %s; the %d pairs before it archived as %s%s%s; re-calibrating from "
                      "the stations after it",
@@ -251,9 +281,64 @@ static void drop_note(axybd *d)
     free(out);
 }
 
+int drift_restore_pending(axybd *d)
+{
+    char msg[512];
+    size_t len;
+    char *text = store_read_file(d->state_dir, PENDING, &len, msg, sizeof msg);
+    if (text == NULL) {
+        if (msg[0] == '\0')
+            return 0; /* none: no drift was pending */
+        daemon_log("state: %s", msg);
+        return -1;
+    }
+    json_error_t jerr;
+    json_t *root = json_loadb(text, len, 0, &jerr);
+    free(text);
+    const char *note = json_string_value(json_object_get(root, "drift"));
+    if (note == NULL) {
+        char kept[64], kmsg[512];
+        if (store_keep_corrupt(d->state_dir, PENDING, kept, sizeof kept, kmsg, sizeof kmsg) != 0)
+            snprintf(kept, sizeof kept, "in place (%.40s)", kmsg);
+        daemon_set_error(d, "state: %s/%s:%d: %s; kept as %s", d->state_dir, PENDING,
+                         root == NULL ? jerr.line : 1,
+                         root == NULL ? jerr.text : "no \"drift\" string", kept);
+        json_decref(root);
+        return 0;
+    }
+    if (d->drift.recalibration && strcmp(note, d->drift.text) == 0) {
+        /* calibration.json holds the re-calibration with this note: the file's job is done (a
+         * stop came between the two writes). */
+        json_decref(root);
+        remove_pending(d);
+        return 0;
+    }
+    /* The drift stands: no calibration until the post-drift pairs give one (a calibration.json
+     * that could not be archived at the drift is the cell that is gone: not restored). */
+    snprintf(d->drift.text, sizeof d->drift.text, "%s", note);
+    json_decref(root);
+    d->drift.active = 1;
+    d->drift.recalibration = 0;
+    policy_forget(d->pol);
+    daemon_log("state: a drift was raised and not re-calibrated before the restart (%s)",
+               d->drift.text);
+    daemon_set_error(d,
+                     "drift: %s (raised before the restart); re-calibrating from the stations "
+                     "after it",
+                     d->drift.text);
+    return 0;
+}
+
+void drift_on_saved(axybd *d)
+{
+    if (d->drift.recalibration && !d->drift.active)
+        remove_pending(d);
+}
+
 void drift_reset(axybd *d)
 {
     drop_note(d);
+    remove_pending(d);
     d->drift.failures = 0;
     d->drift.active = 0;
     d->drift.recalibration = 0;

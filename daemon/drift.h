@@ -8,7 +8,8 @@
  * the failing stations become the first pairs of the new store, the old calibration is
  * forgotten, and status says "drift" until the solve of the post-drift pairs succeeds; that
  * calibration and every later one carry recalibration = true and the drift text (in
- * calibration_t and calibration.json) until a RESET, across restarts too (drift_restore). Part of
+ * calibration_t and calibration.json) until a RESET, across restarts too (drift_restore; a drift
+ * not re-calibrated yet, from drift.json: drift_restore_pending). Part of
  * the daemon proper (it uses struct axybd: the store, the policy, last_error). */
 #ifndef AXYBD_DRIFT_H
 #define AXYBD_DRIFT_H
@@ -37,7 +38,16 @@ char *drift_json(const struct axybd *d, char *json);
  * (drift_json's keys) makes the watch's state a re-calibration after that drift again, so the
  * calibrations published and saved after a restart still say so. */
 void drift_restore(struct axybd *d, const char *json, size_t len);
-/* RESET: forget the drift state (not the alarm count), and calibration.json's note of it. */
+/* At start, after drift_restore: drift.json, written when a drift is raised, says that the
+ * drift has not been re-calibrated yet; then the state is that drift again (status "drift",
+ * last_error, the next calibration with the note) and no calibration is restored. When
+ * calibration.json already carries the same note, the file is only removed; a corrupt one is
+ * kept aside (last_error). -1 when it cannot be read (the start stops, as for the others). */
+int drift_restore_pending(struct axybd *d);
+/* calibration.json was written: drift.json goes once the note is in it. */
+void drift_on_saved(struct axybd *d);
+/* RESET: forget the drift state (not the alarm count), calibration.json's note of it, and
+ * drift.json. */
 void drift_reset(struct axybd *d);
 
 #endif

@@ -89,7 +89,14 @@ int reload_restore(axybd *d)
     if (rc != 0)
         daemon_set_error(d, "state: %s", msg);
     daemon_log("state directory %s: %d pairs loaded", d->state_dir, store_count(d->store));
-    return restore_calibration(d, 1);
+    if (restore_calibration(d, 1) != 0)
+        return -1; /* said why */
+    if (drift_restore_pending(d) != 0) {
+        daemon_log("state directory %s cannot be read: not starting (nothing was changed)",
+                   d->state_dir);
+        return -1;
+    }
+    return 0;
 }
 
 void reload_apply(axybd *d)

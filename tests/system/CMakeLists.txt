@@ -72,9 +72,10 @@ foreach(s continuous stations_mode both_modes continuous_hijack continuous_comma
 endforeach()
 
 # Issue 12's drift watch (test_drift.c): a tracker bump names BASE, a tool bump TOOL; the
-# re-calibration converges to the moved truth.
+# re-calibration converges to the moved truth; a restart between the drift and the
+# re-calibration comes back in the drift (drift.json).
 set(i 0)
-foreach(s base tool)
+foreach(s base tool restart)
   axyb_add_test(NAME system_drift_${s} SOURCES test_drift.c syshelp.c
                 LIBS axyb_simcell axyb_formats axyb_lcmtypes axybd_core LABELS system TIMEOUT 90)
   target_compile_definitions(system_drift_${s} PRIVATE DRIFT_SCENARIO=${i})

@@ -5,7 +5,13 @@
  * status must say "drift" and name the side, and the re-calibration from the stations after the
  * bump must carry recalibration = true and converge to the moved truth, computed here from the
  * bump's definition, not taken from the simulator. A restart of axybd on the same state
- * directory must come back as that re-calibration (the note and the post-drift pairs only). */
+ * directory must come back as that re-calibration (the note and the post-drift pairs only).
+ *
+ * DRIFT_SCENARIO 2 (drift_restart): axybd is stopped after the drift is raised and before the
+ * stations after the bump can re-calibrate (two of them, min_pairs 3). Its restart must come
+ * back in the drift (status "drift" naming the side, no calibration published), and a second
+ * run of the moved cell must re-calibrate with the note; drift.json, which carried the drift
+ * across the restart, is gone then. */
 #include <dirent.h>
 #include <math.h>
 #include <setjmp.h>
@@ -15,6 +21,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include <cmocka.h>
 
@@ -42,6 +49,7 @@ typedef struct scenario {
 static const scenario scenarios[] = {
     {"drift_base", 7731, "21", "--bump", "BASE moved"},
     {"drift_tool", 7732, "22", "--tool-bump", "TOOL moved"},
+    {"drift_restart", 7733, "23", "--bump", "BASE moved"},
 };
 static const scenario *S = &scenarios[DRIFT_SCENARIO];
 
@@ -326,8 +334,161 @@ static void test_drift(void **state)
     free(text);
 }
 
+static int file_exists(const char *dir, const char *name)
+{
+    char path[800];
+    snprintf(path, sizeof path, "%.600s/%s", dir, name);
+    return access(path, F_OK) == 0;
+}
+
+static pid_t run_sim(const char *url, const char *seed, int stations, const char *bump_at,
+                     const char *log)
+{
+    char n[16];
+    snprintf(n, sizeof n, "%d", stations);
+    char *argv[] = {AXYB_BINARY_DIR "/tools/sim/axyb-sim-cell",
+                    "--seed",
+                    (char *)seed,
+                    "--stations",
+                    n,
+                    "--dwell",
+                    "1.5",
+                    "--move",
+                    "1.0",
+                    "--lcm-url",
+                    (char *)url,
+                    "--once",
+                    "--bump-at",
+                    (char *)bump_at,
+                    (char *)S->option,
+                    BUMP_ARG,
+                    NULL};
+    return sys_spawn(argv, log, NULL);
+}
+
+static void test_drift_restart(void **state)
+{
+    (void)state;
+    char dir[600], url[128], cfg[700], logd[700], logs[700];
+    sys_tmpdir(S->name, dir, sizeof dir);
+    sys_url(S->port, url, sizeof url);
+    snprintf(cfg, sizeof cfg, "%s/axybd.conf", dir);
+    snprintf(logd, sizeof logd, "%s/axybd.log", dir);
+    snprintf(logs, sizeof logs, "%s/sim.log", dir);
+    sys_write_config(cfg, url, dir,
+                     "[station]\nsettle_time = 0.6\n\n[solve]\nmethod = auto\nmin_pairs = 3\n\n"
+                     "[drift]\nenabled = true\nalpha = 0.001\nconsecutive = 2\n");
+    simcell_config truth;
+    simcell_config_default(&truth);
+    axyb_transform D, Di, base;
+    bump_of(BUMP, &D);
+    axyb_transform_inverse(&D, &Di);
+    axyb_transform_compose(&Di, &truth.base_in_world, &base); /* BASE' = D^-1 BASE */
+    char *daemon_argv[] = {AXYB_BINARY_DIR "/daemon/axybd", "--config", cfg, NULL};
+
+    /* The first run ends with the drift raised: the 2 stations after the bump fail. */
+    sys_listener l;
+    assert_int_equal(sys_listen(&l, url), 0);
+    watch w;
+    memset(&w, 0, sizeof w);
+    axyb_daemon_status_t_subscription_t *ss =
+        axyb_daemon_status_t_subscribe(l.lcm, "AXYB_STATUS", on_status, &w);
+    axyb_calibration_t_subscription_t *cs =
+        axyb_calibration_t_subscribe(l.lcm, "AXYB_CALIBRATION", on_cal, &w);
+    pid_t daemon = sys_spawn(daemon_argv, logd, NULL);
+    assert_true(daemon > 0);
+    sys_pump(&l, 1.0, 0);
+    char at[32];
+    snprintf(at, sizeof at, "%g", PRE * (DWELL + MOVE) - MOVE / 2);
+    pid_t sim = run_sim(url, S->seed, PRE + 2, at, logs);
+    assert_true(sim > 0);
+    double plan = (PRE + 2) * DWELL + (PRE + 1) * MOVE;
+    sys_pump(&l, plan + 2.0, 0);
+    int sim_rc = sys_wait(sim, 10.0);
+    for (int i = 0; i < 50 && !w.drift_seen; i++)
+        sys_pump(&l, 0.1, 0);
+    axyb_daemon_status_t_unsubscribe(l.lcm, ss);
+    axyb_calibration_t_unsubscribe(l.lcm, cs);
+    sys_unlisten(&l);
+    int daemon_rc = sys_stop(daemon, 10.0);
+    int pending = file_exists(dir, "drift.json"), cal = file_exists(dir, "calibration.json");
+    printf("[%s] first run: drift seen %d (\"%s\"), alarms %d, recalibrations %d; drift.json %d, "
+           "calibration.json %d; sim rc %d, axybd rc %d\n",
+           S->name, w.drift_seen, w.drift_error, w.alarms, w.recal_received, pending, cal, sim_rc,
+           daemon_rc);
+    if (!w.drift_seen || w.recal_received)
+        sys_dump(logd);
+    assert_int_equal(sim_rc, 0);
+    assert_int_equal(daemon_rc, 0);
+    assert_true(w.drift_seen);
+    assert_int_equal(w.recal_received, 0); /* stopped before the re-calibration */
+    assert_true(pending);
+    assert_false(cal); /* archived with the pairs before the drift */
+
+    /* The restart: in the drift again, before any input. */
+    sys_listener l2;
+    assert_int_equal(sys_listen(&l2, url), 0);
+    watch w2;
+    memset(&w2, 0, sizeof w2);
+    ss = axyb_daemon_status_t_subscribe(l2.lcm, "AXYB_STATUS", on_status, &w2);
+    cs = axyb_calibration_t_subscribe(l2.lcm, "AXYB_CALIBRATION", on_cal, &w2);
+    daemon = sys_spawn(daemon_argv, logd, NULL);
+    assert_true(daemon > 0);
+    for (int i = 0; i < 50 && !w2.drift_seen; i++)
+        sys_pump(&l2, 0.1, 0);
+    printf("[%s] after the restart: drift seen %d (\"%s\"), %d calibrations\n", S->name,
+           w2.drift_seen, w2.drift_error, l2.cal.received);
+    if (!w2.drift_seen)
+        sys_dump(logd);
+    assert_true(w2.drift_seen);
+    assert_non_null(strstr(w2.drift_error, S->side));
+    assert_non_null(strstr(w2.drift_error, "raised before the restart"));
+    assert_int_equal(l2.cal.received, 0);
+
+    /* The moved cell again: 3 stations; with the 2 kept pairs, the re-calibration. */
+    sim = run_sim(url, "24", 3, "0", logs);
+    assert_true(sim > 0);
+    sys_pump(&l2, 3 * DWELL + 2 * MOVE + 8.0, 5);
+    sim_rc = sys_wait(sim, 10.0);
+    sys_pump(&l2, 1.0, 0);
+    axyb_daemon_status_t_unsubscribe(l2.lcm, ss);
+    axyb_calibration_t_unsubscribe(l2.lcm, cs);
+    sys_unlisten(&l2);
+    daemon_rc = sys_stop(daemon, 10.0);
+    double bp, br;
+    sys_errors(&l2.cal.base, &base, &bp, &br);
+    pending = file_exists(dir, "drift.json");
+    printf("[%s] second run: %d calibrations, last %d pairs, recalibration %d \"%s\"; BASE vs the "
+           "moved truth %.4f mm %.5f deg; drift.json %d; status %s; sim rc %d, axybd rc %d\n",
+           S->name, l2.cal.received, l2.cal.num_pairs, w2.last_recal, w2.recal_text, bp, br,
+           pending, l2.status.state, sim_rc, daemon_rc);
+    if (!(l2.cal.received > 0 && w2.last_recal))
+        sys_dump(logd);
+    assert_int_equal(sim_rc, 0);
+    assert_int_equal(daemon_rc, 0);
+    assert_true(l2.cal.received > 0);
+    assert_true(w2.last_recal);
+    assert_int_equal(w2.recal_received, l2.cal.received);
+    assert_non_null(strstr(w2.recal_text, S->side));
+    assert_int_equal(l2.cal.num_pairs, 5);
+    assert_true(bp <= 0.1 && br <= 0.01);
+    assert_string_equal(l2.status.state, "calibrated");
+    assert_false(pending);
+    char json_path[700];
+    snprintf(json_path, sizeof json_path, "%s/calibration.json", dir);
+    size_t len = 0;
+    char *text = read_text(json_path, &len);
+    assert_non_null(text);
+    assert_non_null(strstr(text, "\"recalibration\": true"));
+    assert_non_null(strstr(text, S->side));
+    free(text);
+}
+
 int main(void)
 {
-    const struct CMUnitTest tests[] = {cmocka_unit_test(test_drift)};
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    const struct CMUnitTest drift[] = {cmocka_unit_test(test_drift)};
+    const struct CMUnitTest restart[] = {cmocka_unit_test(test_drift_restart)};
+    if (DRIFT_SCENARIO == 2)
+        return cmocka_run_group_tests(restart, NULL, NULL);
+    return cmocka_run_group_tests(drift, NULL, NULL);
 }
