@@ -142,6 +142,40 @@ std::size_t largest_pair(const axyb_pair *pairs, std::size_t m, double *big)
 // path of every solve. Returns the field's name (with L in *len, S in *scale) or NULL.
 constexpr double kScaleCap = 1e3;
 
+// Whether S < c: fewer than half the pairs have an A translation of at least c, and fewer than
+// half a B translation (one counting pass, no sort).
+bool scale_below(const axyb_pair *pairs, std::size_t m, double c)
+{
+    const double c2 = c * c; // may be inf: then no pair reaches it
+    std::size_t na = 0, nb = 0;
+    for (std::size_t i = 0; i < m; ++i) {
+        const double *a = pairs[i].A.t, *b = pairs[i].B.t;
+        na += a[0] * a[0] + a[1] * a[1] + a[2] * a[2] >= c2;
+        nb += b[0] * b[0] + b[1] * b[1] + b[2] * b[2] >= c2;
+    }
+    return !(2 * na >= m || 2 * nb >= m);
+}
+
+// S itself (rare path: for a message).
+double length_scale(const axyb_pair *pairs, std::size_t m)
+{
+    std::vector<double> va(m), vb(m);
+    for (std::size_t i = 0; i < m; ++i) {
+        const double *a = pairs[i].A.t, *b = pairs[i].B.t;
+        va[i] = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+        vb[i] = std::sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2]);
+    }
+    return std::max(median(va), median(vb));
+}
+
+// The residuals of a sound answer are of the order of the measurement noise, far below S; an RMS
+// position residual of S or more means the answer explains nothing of the positions. That is
+// a linear solve pulled off by a pair it cannot set aside, an outlier too small for the rule
+// above: among poses of about 1 m, one translation of 1e6 mm made zhuang's TOOL 20 m long with
+// an RMS residual of 177 m, each well under 1000 S. A refined answer's RMS is over the pairs it
+// kept.
+constexpr double kResidualCap = 1.0;
+
 const char *out_of_scale(const axyb_result &r, const axyb_pair *pairs, std::size_t m, double *len,
                          double *scale)
 {
@@ -155,26 +189,31 @@ const char *out_of_scale(const axyb_result &r, const axyb_pair *pairs, std::size
         L = r.rms_position, field = "rms_position";
     if (r.refined && r.sigma_pos > L)
         L = r.sigma_pos, field = "sigma_pos";
-    if (!(L > 0.0) || m == 0)
+    if (!(L > 0.0) || m == 0 || !scale_below(pairs, m, L / kScaleCap))
         return nullptr;
-    const double c = L / kScaleCap, c2 = c * c; // c2 may be inf: then no pair reaches it
-    std::size_t na = 0, nb = 0;
-    for (std::size_t i = 0; i < m; ++i) {
-        const double *a = pairs[i].A.t, *b = pairs[i].B.t;
-        na += a[0] * a[0] + a[1] * a[1] + a[2] * a[2] >= c2;
-        nb += b[0] * b[0] + b[1] * b[1] + b[2] * b[2] >= c2;
-    }
-    if (2 * na >= m || 2 * nb >= m)
-        return nullptr;
-    std::vector<double> va(m), vb(m); // rare path: the scale itself, for the message
-    for (std::size_t i = 0; i < m; ++i) {
-        const double *a = pairs[i].A.t, *b = pairs[i].B.t;
-        va[i] = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
-        vb[i] = std::sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2]);
-    }
     *len = L;
-    *scale = std::max(median(va), median(vb));
+    *scale = length_scale(pairs, m);
     return field;
+}
+
+bool is_linear(axyb_method m)
+{
+    return m == AXYB_METHOD_ZHUANG || m == AXYB_METHOD_SHAH || m == AXYB_METHOD_LI;
+}
+
+// The pair with the largest position residual (residuals given), else the one with the largest
+// translation; its length in *big.
+std::size_t likeliest_pair(const axyb_pair *pairs, const axyb_residual *res, std::size_t m,
+                           double *big)
+{
+    if (res == nullptr)
+        return largest_pair(pairs, m, big);
+    std::size_t worst = 0;
+    for (std::size_t i = 1; i < m; ++i)
+        if (res[i].position > res[worst].position)
+            worst = i;
+    *big = m > 0 ? res[worst].position : 0.0;
+    return worst;
 }
 
 // The name of the first non-finite field of a successful result, or NULL when all are finite.
@@ -509,9 +548,7 @@ axyb_status axyb_solve(const axyb_pair *pairs, size_t m, const axyb_options *opt
         if (const char *field = out_of_scale(*result, pairs, m, &len, &scale)) {
             double big;
             const std::size_t worst = largest_pair(pairs, m, &big);
-            const bool linear = result->method == AXYB_METHOD_ZHUANG ||
-                                result->method == AXYB_METHOD_SHAH ||
-                                result->method == AXYB_METHOD_LI;
+            const bool linear = is_linear(result->method);
             char msg[512];
             std::snprintf(msg, sizeof msg,
                           "pair %zu: the %s solution has %s %.3g, over %g times the data's length "
@@ -521,6 +558,22 @@ axyb_status axyb_solve(const axyb_pair *pairs, size_t m, const axyb_options *opt
                           linear ? ": linear methods have no outlier handling (ml and auto set "
                                    "such a pair aside)"
                                  : "");
+            std::snprintf(result->diag.summary, sizeof result->diag.summary, "%.255s", msg);
+            return set_error(err, AXYB_EINPUT, (int)worst, "%s", msg);
+        }
+        if (m > 0 && result->rms_position > 0.0 &&
+            scale_below(pairs, m, result->rms_position / kResidualCap)) {
+            double big;
+            const std::size_t worst = likeliest_pair(pairs, residuals, m, &big);
+            char msg[512];
+            std::snprintf(msg, sizeof msg,
+                          "pair %zu: the %s solution's rms_position %.3g exceeds the data's length "
+                          "scale %.3g; this pair has the largest %s (%.3g)%s",
+                          worst, axyb_method_name(result->method), result->rms_position,
+                          length_scale(pairs, m), residuals ? "residual" : "length", big,
+                          is_linear(result->method) ? " (linear methods keep outliers; ml and "
+                                                      "auto set them aside)"
+                                                    : "");
             std::snprintf(result->diag.summary, sizeof result->diag.summary, "%.255s", msg);
             return set_error(err, AXYB_EINPUT, (int)worst, "%s", msg);
         }

@@ -575,6 +575,78 @@ static void test_huge_length_noisy(void **state)
     }
 }
 
+/* One translation of 1e5..1e7 among poses of about 1 m: under the 1000x rule, but a linear
+ * answer fitted to it has an RMS position residual beyond the data's length scale (zhuang's
+ * TOOL came out 20 m long, summary ok). Refused, naming the pair (by its residual, or by its
+ * length when no residuals are asked for); ml and auto set it aside. Heavy but honest noise
+ * (50 mm, 5 % of the scale) is still a success. */
+static void test_outlier_linear_residual(void **state)
+{
+    (void)state;
+    rng g = {0x5eed0012u};
+    enum { M = 30 };
+    axyb_pair p[M], q[M];
+    axyb_residual res[M];
+    fill_random(&g, p, M);
+    memcpy(q, p, sizeof p);
+    for (size_t i = 0; i < M; ++i) {
+        axyb_transform N = {{0}, {0, 0, 0}}, Nq = {{0}, {0, 0, 0}};
+        rng_rotation_angle(&g, 1e-4, N.R);
+        rng_rotation_angle(&g, 1e-2, Nq.R);
+        for (int k = 0; k < 3; ++k) {
+            N.t[k] = 0.1 * rng_normal(&g);
+            Nq.t[k] = 50.0 * rng_normal(&g);
+        }
+        axyb_transform_compose(&N, &p[i].A, &p[i].A);
+        axyb_transform_compose(&Nq, &q[i].A, &q[i].A);
+    }
+    for (int k = 0; k < 3; ++k) {
+        axyb_options opt;
+        axyb_options_default(&opt);
+        opt.method = kLinear[k];
+        axyb_result r;
+        axyb_error err;
+        if (axyb_solve(q, M, &opt, &r, res, &err) != AXYB_OK)
+            fail_msg("%s, 50 mm noise: %s", axyb_method_name(kLinear[k]), err.message);
+    }
+    const double vals[] = {1e5, 1e6, 1e7};
+    for (size_t j = 0; j < sizeof vals / sizeof vals[0]; ++j) {
+        memcpy(q, p, sizeof p);
+        q[7].A.t[1] = vals[j];
+        for (int k = 0; k < 3; ++k) {
+            axyb_options opt;
+            axyb_options_default(&opt);
+            opt.method = kLinear[k];
+            axyb_result r;
+            axyb_error err;
+            for (int with_res = 0; with_res < 2; ++with_res) {
+                const axyb_status st = axyb_solve(q, M, &opt, &r, with_res ? res : NULL, &err);
+                if (st != AXYB_EINPUT)
+                    fail_msg("%s a_ty=%g: %s, TOOL %g, rms %g, summary '%s'",
+                             axyb_method_name(kLinear[k]), vals[j], axyb_status_name(st),
+                             tnorm(r.X.t), r.rms_position, r.diag.summary);
+                assert_int_equal(err.index, 7);
+                if (strstr(err.message, "pair 7: the ") == NULL ||
+                    (strstr(err.message, "rms_position") == NULL &&
+                     strstr(err.message, "times the data's length scale") == NULL))
+                    fail_msg("'%s'", err.message);
+                assert_null(strstr(r.diag.summary, "ok"));
+            }
+        }
+        const axyb_method refined[] = {AXYB_METHOD_ML, AXYB_METHOD_AUTO};
+        for (size_t k = 0; k < 2; ++k) {
+            axyb_options opt;
+            axyb_options_default(&opt);
+            opt.method = refined[k];
+            axyb_result r;
+            axyb_error err;
+            if (axyb_solve(q, M, &opt, &r, res, &err) != AXYB_OK)
+                fail_msg("%s a_ty=%g: %s", axyb_method_name(refined[k]), vals[j], err.message);
+            assert_true(res[7].outlier != 0);
+        }
+    }
+}
+
 static void test_residuals(void **state)
 {
     (void)state;
@@ -679,12 +751,19 @@ static void test_options_and_names(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_exact_random),    cmocka_unit_test(test_exact_a_near_pi),
-        cmocka_unit_test(test_exact_y_near_pi), cmocka_unit_test(test_exact_sign_traps),
-        cmocka_unit_test(test_puma_table1),     cmocka_unit_test(test_invalid_input),
-        cmocka_unit_test(test_residuals),       cmocka_unit_test(test_options_and_names),
-        cmocka_unit_test(test_x_near_pi_noisy), cmocka_unit_test(test_solve_residuals_match),
-        cmocka_unit_test(test_huge_lengths),    cmocka_unit_test(test_huge_length_noisy),
+        cmocka_unit_test(test_exact_random),
+        cmocka_unit_test(test_exact_a_near_pi),
+        cmocka_unit_test(test_exact_y_near_pi),
+        cmocka_unit_test(test_exact_sign_traps),
+        cmocka_unit_test(test_puma_table1),
+        cmocka_unit_test(test_invalid_input),
+        cmocka_unit_test(test_residuals),
+        cmocka_unit_test(test_options_and_names),
+        cmocka_unit_test(test_x_near_pi_noisy),
+        cmocka_unit_test(test_solve_residuals_match),
+        cmocka_unit_test(test_huge_lengths),
+        cmocka_unit_test(test_huge_length_noisy),
+        cmocka_unit_test(test_outlier_linear_residual),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

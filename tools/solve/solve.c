@@ -50,7 +50,9 @@ static const char help_text[] =
     "                    ml and auto set outlier pairs aside; the linear methods cannot, so a\n"
     "                    linear answer with |TOOL|, |BASE| or rms_position over 1000 times the\n"
     "                    data's length scale (the median translation length of A or of B) is\n"
-    "                    refused: exit 2, FILE:LINE of the pair with the largest translation.\n"
+    "                    refused: exit 2, FILE:LINE of the pair with the largest translation;\n"
+    "                    so is one whose rms_position reaches that scale (FILE:LINE of the\n"
+    "                    pair with the largest residual).\n"
     "  Robot model, for q1..qN columns (ignored, with a note, for b_ columns):\n" MODEL_ARGS_HELP
     "  --kinematics      with --model and q1..qN columns: calibrate the robot's geometry\n"
     "                    too (DH theta/d/a/alpha, Hayati's beta for parallel axes, or a\n"
