@@ -68,6 +68,11 @@ if(AXYB_FUZZ)
 elseif(AXYB_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+  # A Debug build at -O1, as the sanitizers' documentation advises: at -O0 every instantiated
+  # Eigen template keeps its own UBSan check data (a program linking libaxyb.a was 186 MB,
+  # mostly .data and its relocations, 7.7 GB for the tree); -O1 inlines most of them away and
+  # halves the objects, and the tests run faster. Assertions stay on (no NDEBUG).
+  add_compile_options($<$<CONFIG:Debug>:-O1>)
 endif()
 
 # Dependencies: Eigen for libaxyb; jansson and inih for the formats; LCM for the daemon and the
