@@ -145,15 +145,21 @@ static void raise_drift(axybd *d, const policy_result *r, const axyb_drift_optio
     /* pairs.json at once, before calibration.json goes: a restart in between must find either
      * the old cell whole (its pairs and calibration) or the new one, never the archived pairs
      * without their calibration (they would be solved again, the old cell taken for the new). */
+    /* drift.json before calibration.json goes: a stop between the two must not leave the cell
+     * without both. Only once pairs.json holds the post-drift pairs: with the old ones a restart
+     * would solve the old cell and call it the re-calibration. */
     if (store_save_restart(d->store, msg, sizeof msg) != 0)
-        daemon_log("drift: saving the pairs after the drift: %s (retried at the next pair)", msg);
+        daemon_log("drift: saving the pairs after the drift: %s (retried at the next pair; a "
+                   "restart before it forgets the drift)",
+                   msg);
+    else
+        save_pending(d);
     if (archive_calibration(d, path, cal, sizeof cal) != 0)
         daemon_log("drift: cannot move calibration.json to the archive (%s): left in place",
                    strerror(errno));
     policy_forget(d->pol);
     w->active = 1;
     w->recalibration = 0;
-    save_pending(d);
     daemon_set_error(d,
                      "drift: %s; the %d pairs before it archived as %s%s%s; re-calibrating from "
                      "the stations after it",

@@ -114,6 +114,8 @@ source_verdict source_admit(source *src, const char *id_a, const char *id_b, sam
         src->lead = lead;
     } else {
         follow_lead(src, lead, now_us);
+        if (src->sender == 0)
+            src->sender = sender; /* known from now on (a reload that moved the input to LCM) */
     }
     src->frame = frame; /* frame < 0 only on a stream without counters (the rules above) */
     src->heard_us = now_us;

@@ -171,9 +171,9 @@ double length_scale(const axyb_pair *pairs, std::size_t m)
 // The residuals of a sound answer are of the order of the measurement noise, far below S; an RMS
 // position residual of S or more means the answer explains nothing of the positions. That is
 // a linear solve pulled off by a pair it cannot set aside, an outlier too small for the rule
-// above: among poses of about 1 m, one translation of 1e6 mm made zhuang's TOOL 20 m long with
-// an RMS residual of 177 m, each well under 1000 S. A refined answer's RMS is over the pairs it
-// kept.
+// above: among poses of about 1 m, one translation of 1e6 mm made zhuang's TOOL and BASE 30 m
+// long with an RMS residual of 177 m, each well under 1000 S. A refined answer's RMS is over the
+// pairs it kept.
 constexpr double kResidualCap = 1.0;
 
 const char *out_of_scale(const axyb_result &r, const axyb_pair *pairs, std::size_t m, double *len,
@@ -201,18 +201,25 @@ bool is_linear(axyb_method m)
     return m == AXYB_METHOD_ZHUANG || m == AXYB_METHOD_SHAH || m == AXYB_METHOD_LI;
 }
 
-// The pair with the largest position residual (residuals given), else the one with the largest
-// translation; its length in *big.
+// The pair with the largest position residual under the answer, computed here so that the pair
+// named does not depend on whether the caller asked for residuals (a caller that re-solves
+// without them must find the same index); pairs the refinement set aside (res given) are
+// skipped, as rms_position does. Its residual in *big.
 std::size_t likeliest_pair(const axyb_pair *pairs, const axyb_residual *res, std::size_t m,
-                           double *big)
+                           const axyb_result &r, double *big)
 {
-    if (res == nullptr)
-        return largest_pair(pairs, m, big);
+    axyb_transform Xinv;
+    axyb_transform_inverse(&r.X, &Xinv);
     std::size_t worst = 0;
-    for (std::size_t i = 1; i < m; ++i)
-        if (res[i].position > res[worst].position)
-            worst = i;
-    *big = m > 0 ? res[worst].position : 0.0;
+    *big = -1.0;
+    for (std::size_t i = 0; i < m; ++i) {
+        if (res != nullptr && res[i].outlier)
+            continue;
+        double pos, rot;
+        residual_of(pairs[i], r.Y.R, r.Y.t, Xinv.R, Xinv.t, &pos, &rot);
+        if (pos > *big)
+            *big = pos, worst = i;
+    }
     return worst;
 }
 
@@ -564,13 +571,13 @@ axyb_status axyb_solve(const axyb_pair *pairs, size_t m, const axyb_options *opt
         if (m > 0 && result->rms_position > 0.0 &&
             scale_below(pairs, m, result->rms_position / kResidualCap)) {
             double big;
-            const std::size_t worst = likeliest_pair(pairs, residuals, m, &big);
+            const std::size_t worst = likeliest_pair(pairs, residuals, m, *result, &big);
             char msg[512];
             std::snprintf(msg, sizeof msg,
                           "pair %zu: the %s solution's rms_position %.3g exceeds the data's length "
-                          "scale %.3g; this pair has the largest %s (%.3g)%s",
+                          "scale %.3g; this pair has the largest residual (%.3g)%s",
                           worst, axyb_method_name(result->method), result->rms_position,
-                          length_scale(pairs, m), residuals ? "residual" : "length", big,
+                          length_scale(pairs, m), big,
                           is_linear(result->method) ? " (linear methods keep outliers; ml and "
                                                       "auto set them aside)"
                                                     : "");

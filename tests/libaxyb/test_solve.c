@@ -577,8 +577,8 @@ static void test_huge_length_noisy(void **state)
 
 /* One translation of 1e5..1e7 among poses of about 1 m: under the 1000x rule, but a linear
  * answer fitted to it has an RMS position residual beyond the data's length scale (zhuang's
- * TOOL came out 20 m long, summary ok). Refused, naming the pair (by its residual, or by its
- * length when no residuals are asked for); ml and auto set it aside. Heavy but honest noise
+ * TOOL and BASE came out 30 m long, summary ok). Refused, naming the pair by its residual,
+ * whether or not residuals are asked for; ml and auto set it aside. Heavy but honest noise
  * (50 mm, 5 % of the scale) is still a success. */
 static void test_outlier_linear_residual(void **state)
 {

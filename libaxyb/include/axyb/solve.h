@@ -136,8 +136,7 @@ typedef struct axyb_result {
  * |B.t|), so the rule refuses no real cell. Nor is an answer whose rms_position reaches S
  * itself (its residuals, of the order of the noise in a sound answer, are as large as the cell:
  * a smaller outlier that pulled a linear solve off, 1e6 mm among poses of 1 m); that
- * AXYB_EINPUT names the pair with the largest position residual (with residuals given, else the
- * largest translation). */
+ * AXYB_EINPUT names the pair with the largest position residual (among the pairs kept). */
 axyb_status axyb_solve(const axyb_pair *pairs, size_t m, const axyb_options *opt,
                        axyb_result *result, axyb_residual *residuals, axyb_error *err);
 
